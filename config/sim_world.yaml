@@ -7,7 +7,10 @@ sim_world:
     real_time_factor: 0.0             # 0 = as fast as the graph keeps up (lockstep); e.g. 1.0 = wall time
     lockstep: true                    # hold the clock while the planner has not stepped (and a command followed) for a period
     control_period_s: 0.1
-    lockstep_timeout_s: 2.0
+    lockstep_timeout_s: 2.0           # wall s to wait at a tick for a command or a sensor sample
+    # Sensors the lockstep also waits for (a sample older than lockstep_sensor_max_age_s holds the clock).
+    lockstep_sensor_topics: ["/scan", "/uwb/tag0/ranges"]
+    lockstep_sensor_max_age_s: 0.2    # >= the longest sensor period (lidar 6 Hz: 0.167 s)
     command_timeout_s: 0.5            # a silent drive input stops the robot after this (sim s)
     stop_on_collision: true
     shutdown_on_episode_end: false

@@ -1,42 +1,33 @@
 """The kinematics node in-process: /clock and /cmd_vel in, /joint_commands out (sim time, private context)."""
-import os
+import math
 
-os.environ["ROS_DOMAIN_ID"] = "57"
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.pop("ROS_LOCALHOST_ONLY", None)
+import pytest
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseArray, Twist
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
 
-import math  # noqa: E402
-
-import pytest  # noqa: E402
-import rclpy  # noqa: E402
-from builtin_interfaces.msg import Time  # noqa: E402
-from geometry_msgs.msg import PoseArray, Twist  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_srvs.srv import SetBool  # noqa: E402
-
-from hybrid_leg_kinematics.kinematics_node import KinematicsNode  # noqa: E402
+from hybrid_leg_kinematics.kinematics_node import KinematicsNode
 
 pytestmark = pytest.mark.ros
 WHEEL_RADIUS_M, HALF_TRACK_M, GUIDE_OFFSET_M = 0.08, 0.28, 0.30
 
 
 class Harness:
-    def __init__(self):
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = KinematicsNode(context=self.context, parameter_overrides=[
+    def __init__(self, ros_context, executor):
+        self.context = ros_context
+        self.node = KinematicsNode(context=ros_context, parameter_overrides=[
             Parameter("use_sim_time", value=True), Parameter("cmd_vel_timeout_s", value=0.5)])
-        self.probe = rclpy.create_node("kinematics_probe", context=self.context)
+        self.probe = Node("kinematics_probe", context=ros_context)
         self.clock_pub = self.probe.create_publisher(Clock, "/clock", 10)
         self.cmd_pub = self.probe.create_publisher(Twist, "/cmd_vel", 10)
         self.joints, self.poses = [], []
         self.probe.create_subscription(JointState, "/joint_commands", self.joints.append, 10)
         self.probe.create_subscription(PoseArray, "/legs/poses", self.poses.append, 10)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = executor
         self.executor.add_node(self.node)
         self.executor.add_node(self.probe)
         self.t_s = 0.0
@@ -58,19 +49,12 @@ class Harness:
         msg = self.joints[-1]
         return dict(zip(msg.name, msg.position)), dict(zip(msg.name, msg.velocity))
 
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.probe.destroy_node()
-        rclpy.shutdown(context=self.context)
-
 
 @pytest.fixture()
-def harness():
-    h = Harness()
+def harness(ros_context, executor):
+    h = Harness(ros_context, executor)
     h.advance(0.3)
-    yield h
-    h.close()
+    return h
 
 
 def test_straight_twist_gives_v_over_r_on_both_drive_wheels(harness):

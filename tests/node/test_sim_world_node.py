@@ -210,3 +210,49 @@ def test_lockstep_keeps_real_time_until_the_planner_steps_with_all_its_inputs(ro
     assert h.sim._step_period_s() == pytest.approx(h.sim.values["step_s"])
     status.publish(planner_status(h.sim.t_s, ""))
     assert h.spin_until(lambda: h.sim._step_period_s() == 0.0, wall_s=5.0)
+
+
+def test_lockstep_holds_the_clock_for_a_lagging_sensor_then_stops_waiting_for_a_silent_one(
+        ros_context, executor, scenario_file):
+    """With the planner answering every tick, a lockstep sensor decides the pace: the clock holds while its
+    latest sample is older than lockstep_sensor_max_age_s, goes on without it after lockstep_timeout_s of wall
+    time, and waits for it again once it publishes."""
+    from sensor_msgs.msg import LaserScan
+
+    h = Harness(ros_context, executor, scenario_file, lockstep=True, lockstep_sensor_topics=["/scan"],
+                lockstep_sensor_max_age_s=0.2, lockstep_timeout_s=1.0)
+    status, scans = h.probe.create_publisher(DiagnosticArray, "/iapf/status", 10), h.probe.create_publisher(
+        LaserScan, "/scan", 10)
+
+    def answer_the_tick(clock):  # the planner: a clean status and a command at every clock tick
+        status.publish(planner_status(clock.clock.sec + clock.clock.nanosec * 1e-9, ""))
+        h.cmd.publish(Twist())
+
+    h.probe.create_subscription(Clock, "/clock", answer_the_tick, 10)
+
+    def scan_at(t_s):
+        message = LaserScan()
+        message.header.stamp = stamp(t_s)
+        scans.publish(message)
+
+    def spin_for(wall_s, scanning):
+        deadline = time.monotonic() + wall_s
+        while time.monotonic() < deadline:
+            if scanning:
+                scan_at(h.sim.t_s)
+            h.executor.spin_once(timeout_sec=0.005)
+
+    assert h.spin_until(lambda: "/scan" in h.sim._sensor_subscriptions and h.sim._planner_t_s > 0.0)
+    spin_for(0.5, scanning=True)
+    last_scan_s = h.sim.t_s
+    assert last_scan_s > 1.0  # scanning at every step: the lockstep runs far faster than real time
+    spin_for(0.6, scanning=False)
+    assert last_scan_s <= h.sim.t_s <= last_scan_s + 0.2 + 0.05 + 1e-9  # held for the missing sample
+    assert h.sim.lagging_sensors() == ["/scan"]
+    spin_for(1.0, scanning=False)
+    assert h.sim.t_s > last_scan_s + 1.0  # timed out: no longer waiting for the silent sensor
+    assert h.sim.lagging_sensors() == []
+    spin_for(0.3, scanning=True)
+    resumed_s = h.sim.t_s
+    spin_for(0.5, scanning=False)
+    assert h.sim.t_s <= resumed_s + 0.2 + 0.05 + 1e-9  # publishing again: waited for again

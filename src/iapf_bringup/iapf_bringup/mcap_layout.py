@@ -23,6 +23,8 @@ from typing import Optional, Sequence
 
 import yaml
 
+from iapf_common.messages import MessageDefinitionError, split_type_name  # noqa: F401 (re-exported)
+
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
@@ -41,22 +43,7 @@ PRIMITIVE_TYPES = frozenset({
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
     "int32", "uint32", "int64", "uint64", "string", "wstring"})
 
-_ROS_NAME = r"[A-Za-z][A-Za-z0-9_]*"
-_TYPE_NAME = re.compile(rf"^({_ROS_NAME})/(?:({_ROS_NAME})/)?({_ROS_NAME})$")
 _MAX_NESTING_DEPTH = 50
-
-
-class MessageDefinitionError(LookupError):
-    """A type name is malformed or its ``.msg`` file (or a nested one) cannot be found."""
-
-
-def split_type_name(type_name: str) -> tuple[str, str, str]:
-    """``pkg/msg/Type`` or ``pkg/Type`` -> (package, interface namespace, type)."""
-    match = _TYPE_NAME.match(type_name)
-    if not match:
-        raise MessageDefinitionError(f"not a ROS message type name: {type_name!r} (expected pkg/msg/Type)")
-    package, namespace, name = match.groups()
-    return package, namespace or "msg", name
 
 
 def ament_prefixes() -> list[Path]:

@@ -33,7 +33,7 @@ from rosgraph_msgs.msg import Clock
 
 from iapf_bringup import mcap_layout as layout
 from iapf_bringup.bag_reader import BagInfo, BagReadError, inspect_bag, iter_bag
-from iapf_bringup.recorder_node import message_class
+from iapf_common.messages import message_class
 
 DEFAULT_CLOCK_HZ = 40.0
 DEFAULT_ORDER_GAP_S = 0.001

@@ -7,7 +7,6 @@ running. The bag is closed (summary, ``metadata.yaml``) when the node is destroy
 """
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 from typing import Optional
 
@@ -15,6 +14,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from iapf_common.messages import message_class
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_bringup import mcap_layout as layout
@@ -23,12 +23,6 @@ from iapf_bringup.recorder import (RECORDER_PARAMETERS, RECORDER_RULES, BagWrite
 
 _POLICY_NAMES = {"history": "keep_last", "reliability": "reliable", "durability": "volatile",
                  "liveliness": "automatic"}
-
-
-def message_class(type_name: str):
-    """The Python class of ``pkg/msg/Type`` (ImportError/AttributeError if the package is not installed)."""
-    package, namespace, name = layout.split_type_name(type_name)
-    return getattr(importlib.import_module(f"{package}.{namespace}"), name)
 
 
 def _policy_name(policy, default: str) -> str:

@@ -17,7 +17,7 @@ from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_common.parameters import ParameterSpec
 from iapf_bringup.recorder import default_bag_name
-from iapf_bringup.recorder_node import message_class
+from iapf_common.messages import message_class
 from iapf_bringup.rerun_mapping import MAPPING_PARAMETERS, TOPIC_TYPES, RerunMapper, blueprint, planner_parameters
 
 APPLICATION_ID = "iapf_navigation"

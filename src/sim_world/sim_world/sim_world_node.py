@@ -10,9 +10,11 @@ wheels are locked in foot mode) or, with ``drive:=cmd_vel``, straight from ``/cm
 Pacing: a wall timer steps the world by ``step_s``; ``real_time_factor`` 0 steps as fast as the graph keeps
 up. With ``lockstep`` the clock holds whenever the planner's last step (its ``/iapf/status`` stamp) followed
 by a drive command is a whole control period old, so the planner never falls behind the world however fast it
-runs (a driver without the planner, e.g. teleop, runs with ``lockstep:=false``). Until the planner's first
-step with all its inputs (no ``faults`` in its status) the world keeps to real time: sensors that start late
-do not find the episode half over.
+runs (a driver without the planner, e.g. teleop, runs with ``lockstep:=false``). It also holds while the
+latest sample on a ``lockstep_sensor_topics`` topic (``/scan``, ``/uwb/tag0/ranges``) is older than
+``lockstep_sensor_max_age_s``: sensor processes starved of CPU would otherwise fall behind the clock and leave
+the planner on a stale pose. Until the planner's first step with all its inputs (no ``faults`` in its status)
+the world keeps to real time: sensors that start late do not find the episode half over.
 """
 from __future__ import annotations
 
@@ -36,6 +38,7 @@ from hybrid_leg_kinematics.geometry import load_robot_geometry
 from hybrid_leg_kinematics.joint_names import LEFT_DRIVE_WHEEL, RIGHT_DRIVE_WHEEL
 from hybrid_leg_kinematics.tricycle import body_twist_from_joint_state
 from iapf_common.frames import quaternion_from_yaw
+from iapf_common.messages import header_stamp_ns, message_class
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_common.parameters import ParameterError
@@ -107,6 +110,9 @@ class SimWorldNode(Node):
         self._planner_t_s = -math.inf
         self._foot_twist = (0.0, 0.0, -math.inf)
         self._tick_wait_started: float | None = None
+        self._sensor_stamps_s: dict[str, float] = {}
+        self._sensors_not_waited_for: set[str] = set()
+        self._sensor_subscriptions: dict[str, object] = {}
         self._path_length_m = 0.0
         self._min_clearance_m = math.inf
         self._collision_steps = 0
@@ -121,6 +127,7 @@ class SimWorldNode(Node):
         self._wall = wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self._step_period_s(), self._on_timer, clock=wall)
         self.create_timer(min(0.1, values["lockstep_timeout_s"] / 4.0), self._on_lockstep_watchdog, clock=wall)
+        self._subscribe_lockstep_sensors()
         self.get_logger().info(f"scenario {self.scenario.name!r}, drive {values['drive']}, "
                                f"step {values['step_s']} s, real_time_factor {rtf or 'max'}")
 
@@ -145,7 +152,7 @@ class SimWorldNode(Node):
     def _accept_command(self, v_mps: float, omega_radps: float, t_s: float) -> None:
         if math.isfinite(v_mps) and math.isfinite(omega_radps):
             self._command, self._command_t_s = (v_mps, omega_radps), t_s
-            self._resume_if_answered()
+            self._resume_unless_holding()
         else:
             self.get_logger().warn(f"ignoring a non-finite drive command ({v_mps}, {omega_radps})")
 
@@ -169,6 +176,44 @@ class SimWorldNode(Node):
         # behind ours; a command stamped before the planner step it answers would hold the lockstep until its
         # wall timeout (seen: a 2 s stall every few seconds in the process graph).
         self._accept_command(v_mps, omega_radps, self.t_s)
+
+    # Lockstep sensors ---------------------------------------------------------------------------------------
+
+    def _subscribe_lockstep_sensors(self) -> None:
+        """Subscribe (raw: only the header stamp is read) to every lockstep sensor topic the graph now offers."""
+        if not self.values["lockstep"]:
+            return
+        wanted = set(self.values["lockstep_sensor_topics"]) - set(self._sensor_subscriptions)
+        if not wanted:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic not in wanted:
+                continue
+            try:
+                message_type = message_class(types[0])
+            except (ImportError, AttributeError, LookupError) as error:
+                self.get_logger().warn(f"not waiting for {topic}: {error}")
+                self._sensor_subscriptions[topic] = None
+                continue
+            self._sensor_subscriptions[topic] = self.create_subscription(
+                message_type, topic, lambda data, t=topic: self._on_sensor_sample(t, data), RELIABLE, raw=True)
+
+    def _on_sensor_sample(self, topic: str, data: bytes) -> None:
+        try:
+            t_s = header_stamp_ns(data) * 1e-9
+        except ValueError as error:
+            self.get_logger().warn(f"{topic}: {error}", throttle_duration_sec=5.0)
+            return
+        self._sensor_stamps_s[topic] = max(self._sensor_stamps_s.get(topic, -math.inf), t_s)
+        self._sensors_not_waited_for.discard(topic)
+        self._resume_unless_holding()
+
+    def lagging_sensors(self) -> list[str]:
+        """Lockstep sensor topics whose latest sample is older than ``lockstep_sensor_max_age_s`` at the clock
+        (a sample is then due: the age limit is at least every sensor's period)."""
+        max_age_s = self.values["lockstep_sensor_max_age_s"]
+        return [topic for topic, t_s in self._sensor_stamps_s.items()
+                if topic not in self._sensors_not_waited_for and self.t_s - t_s > max_age_s + 1e-9]
 
     # Stepping ---------------------------------------------------------------------------------------------
 
@@ -194,13 +239,18 @@ class SimWorldNode(Node):
             self._timer = self.create_timer(self._step_period_s(), self._on_timer, clock=self._wall)
             if not running:
                 self._timer.cancel()
-        self._resume_if_answered()
+        self._resume_unless_holding()
 
-    def _resume_if_answered(self) -> None:
-        if not self._needs_command():
+    def _resume_unless_holding(self) -> None:
+        if not self._must_hold():
             self._resume()
 
-    def _needs_command(self) -> bool:
+    def _must_hold(self) -> bool:
+        """Lockstep: the planner has not answered within the last control period, or a sensor lags."""
+        started = self._planner_t_s > -math.inf
+        return self.values["lockstep"] and started and (self._planner_behind() or bool(self.lagging_sensors()))
+
+    def _planner_behind(self) -> bool:
         """Lockstep: the last planner step with a drive command made at or after it is a control period old.
 
         The planner's timer runs in its own phase (it started whenever its process did), so the sim waits for
@@ -208,16 +258,14 @@ class SimWorldNode(Node):
         a command received at or after its sim time have arrived, in either order. Before the planner's first step the
         world runs at real time (see :meth:`_step_period_s`).
         """
-        started = self._planner_t_s > -math.inf
         answered_t_s = min(self._planner_t_s, self._command_t_s)
-        behind = self.t_s - answered_t_s >= self.values["control_period_s"] - 1e-9
-        return self.values["lockstep"] and started and behind
+        return self.t_s - answered_t_s >= self.values["control_period_s"] - 1e-9
 
     def _on_timer(self) -> None:
         if self.outcome is not None:
             self._timer.cancel()
-        elif self._needs_command():
-            # Park the step timer until the command arrives (or the wall timeout), instead of polling.
+        elif self._must_hold():
+            # Park the step timer until the command or sample arrives (or the wall timeout), instead of polling.
             self._timer.cancel()
             self._tick_wait_started = time.monotonic()
         else:
@@ -229,17 +277,25 @@ class SimWorldNode(Node):
             self._timer.reset()
 
     def _on_lockstep_watchdog(self) -> None:
+        self._subscribe_lockstep_sensors()
         waited = self._tick_wait_started
         if waited is None:
             return
         # /clock subscribers are best effort (rclpy's TimeSource): repeat the tick in case it was lost.
         self.clock_pub.publish(ClockMsg(clock=stamp(self.t_s)))
-        if time.monotonic() - waited >= self.values["lockstep_timeout_s"]:
-            self.get_logger().warn(f"no drive command for the tick at t={self.t_s:.2f} s within "
-                                   f"{self.values['lockstep_timeout_s']} s wall; stepping on",
-                                   throttle_duration_sec=5.0)
-            self._resume()
-            self.step()
+        timeout_s = self.values["lockstep_timeout_s"]
+        if time.monotonic() - waited < timeout_s:
+            return
+        lagging = self.lagging_sensors()
+        if lagging:
+            self._sensors_not_waited_for.update(lagging)
+            self.get_logger().warn(f"no new sample on {', '.join(lagging)} at t={self.t_s:.2f} s within "
+                                   f"{timeout_s} s wall; not waiting for it until it publishes again")
+        if self._planner_behind():
+            self.get_logger().warn(f"no drive command for the tick at t={self.t_s:.2f} s within {timeout_s} s "
+                                   "wall; stepping on", throttle_duration_sec=5.0)
+        self._resume()
+        self.step()
 
     def step(self) -> None:
         """Advance the world by one ``step_s``, publish, and check the episode's end."""
