@@ -23,7 +23,9 @@ without a map), the final true distance to the goal (``final_goal_m``)
 and whether the planner believed it had reached the goal at the end (``believed_reached``: its fused
 UWB/odometry estimate within its tolerance), and for the guided runs the guidance's share of the control
 period (grid updates + replanning, wall time per step over 0.1 s) and its replan count. The speed section
-times one planner step at 360 and 1440 obstacle points and the batch throughput with 1 and 2 workers.
+times one planner step at 360 and 1440 obstacle points, the batch throughput with 1 and 2 workers (and from it
+the headless real-time factor), the IK of both legs per control step, and one in-process run of the whole node
+graph (its real-time factor), all in the same run.
 
 Usage: ``benchmark_suite [--quick] [--jobs 2] [--seeds N] [--out results/suite] [--docs-dir docs]``; writes
 ``<docs-dir>/benchmarks.md`` and ``<docs-dir>/img/suite_*.png``.
@@ -51,6 +53,7 @@ from sim_world.random_worlds import (corridor_scenario, crowd_scenario, dead_end
                                      random_scenario)
 from sim_world.scenario import Scenario, load_scenario
 
+from iapf_bringup import speed
 from iapf_bringup.evaluate import ARENA_SCENARIOS, PAPER_SCENARIOS, plot_scenario
 from iapf_bringup.headless import GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, grid_overrides, run_headless
 
@@ -310,6 +313,7 @@ def step_costs_ms(point_counts: Sequence[int] = (360, 1440), steps: int = 200) -
 
 THROUGHPUT_WORLDS = ("corridor_0", "corridor_1", "crowd_0", "crowd_1", "clutter_0", "clutter_1")
 THROUGHPUT_SIM_S = 30.0
+GRAPH_SCENARIO = "u_trap_5_3"
 
 
 def throughput_worlds_per_min(jobs: int, names: Sequence[str] = THROUGHPUT_WORLDS) -> float:
@@ -394,7 +398,34 @@ def _guidance_row(planner_label: str, set_label: str, guided: Sequence[dict[str,
             f"{_cell(_mean(r['replans'] for r in guided), 1)} |")
 
 
-def speed_section(costs: dict[int, dict[str, float]], throughput: dict[int, float]) -> str:
+@dataclasses.dataclass
+class SpeedFigures:
+    """The speed measurements of one suite run (see :func:`measure_speed`)."""
+
+    costs: dict[int, dict[str, float]]
+    throughput: dict[int, float]
+    throughput_worlds: int
+    ik_times_s: np.ndarray
+    graph_scenario: str
+    graph_sim_s: float
+    graph_wall_s: float
+    graph_outcome: str
+
+
+def measure_speed(quick: bool) -> SpeedFigures:
+    """Planner step costs, batch throughput, IK cost and the in-process graph's real-time factor, in one go."""
+    costs = step_costs_ms(steps=50 if quick else 200)
+    names = THROUGHPUT_WORLDS[:2] if quick else THROUGHPUT_WORLDS
+    throughput = {jobs: throughput_worlds_per_min(jobs, names) for jobs in (1, 2)}
+    ik_times_s = speed.ik_step_times_s(100 if quick else 600)
+    graph = speed.in_process_graph_run(GRAPH_SCENARIO)
+    outcome = graph.summary["outcome"] if graph.summary else "wall timeout"
+    return SpeedFigures(costs, throughput, len(names), ik_times_s, GRAPH_SCENARIO, graph.sim_time_s,
+                        graph.wall_time_s, outcome)
+
+
+def speed_section(figures: SpeedFigures) -> str:
+    costs, throughput = figures.costs, figures.throughput
     lines = ["| points | " + " | ".join(f"{p.upper()} ms" for p in STEP_PLANNERS) + " | "
              + " | ".join(f"{p.upper()}/APF" for p in STEP_PLANNERS[1:]) + " |",
              "|---|" + "---|" * (2 * len(STEP_PLANNERS) - 1)]
@@ -405,6 +436,18 @@ def speed_section(costs: dict[int, dict[str, float]], throughput: dict[int, floa
     lines += [f"| {jobs} | {rate:.1f} |" for jobs, rate in throughput.items()]
     if 1 in throughput and 2 in throughput:
         lines += ["", f"Speed-up with 2 workers: {throughput[2] / throughput[1]:.2f}x."]
+    ik_ms, period_ms = 1e3 * figures.ik_times_s, 1e3 * speed.CONTROL_PERIOD_S
+    headless_rtf = throughput[1] * THROUGHPUT_SIM_S / 60.0
+    lines += ["", "| what | measured | ratio |", "|---|---|---|",
+              f"| IK of both legs per control step (Pinocchio, closed loops, {len(ik_ms)} foot-mode steps) | "
+              f"mean {ik_ms.mean():.2f} ms, max {ik_ms.max():.2f} ms | {ik_ms.mean() / period_ms:.1%} / "
+              f"{ik_ms.max() / period_ms:.1%} of the {period_ms:.0f} ms control period |",
+              f"| whole node graph in one process, {figures.graph_scenario} ({figures.graph_outcome}) | "
+              f"{figures.graph_sim_s:.1f} sim s in {figures.graph_wall_s:.1f} wall s | "
+              f"{figures.graph_sim_s / figures.graph_wall_s:.1f}x real time |",
+              f"| headless closed loop, 1 worker (the throughput run, pool start-up included) | "
+              f"{THROUGHPUT_SIM_S:.0f} sim s per world, {throughput[1]:.1f} worlds per min | "
+              f"{headless_rtf:.1f}x real time |"]
     return "\n".join(lines)
 
 
@@ -500,8 +543,8 @@ localisation miss (UWB NLOS bias through walls), not a navigation failure, and i
 """
 
 
-def write_page(result: SuiteResult, sets: dict[str, list[str]], costs, throughput, docs_dir: Path, out_dir: Path,
-               command: str, throughput_worlds: int = len(THROUGHPUT_WORLDS)) -> Path:
+def write_page(result: SuiteResult, sets: dict[str, list[str]], speed_figures: SpeedFigures, docs_dir: Path,
+               out_dir: Path, command: str) -> Path:
     images = docs_dir / "img"
     images.mkdir(parents=True, exist_ok=True)
     out_images = out_dir / "img"
@@ -521,8 +564,9 @@ def write_page(result: SuiteResult, sets: dict[str, list[str]], costs, throughpu
             "collision, path at most 15 % longer than the shortest grid path.\n", guidance_section(result.rows, sets),
             "", "## Planner speed\n",
             "Median wall time of one planner step on a lidar-like ring of points (all within R0), and headless "
-            f"worlds per wall minute ({throughput_worlds} worlds, {THROUGHPUT_SIM_S:.0f} s of sim time "
-            "each, IAPF) with 1 and 2 worker processes.\n", speed_section(costs, throughput), "",
+            f"worlds per wall minute ({speed_figures.throughput_worlds} worlds, {THROUGHPUT_SIM_S:.0f} s of sim time "
+            "each, IAPF) with 1 and 2 worker processes; then the IK cost and the real-time factors, measured "
+            "in the same run.\n", speed_section(speed_figures), "",
             "## Trajectories (APF red, IAPF blue, IAPF + guidance dark cyan, with the map dark green, DWA "
             "purple)\n",
             "\n".join(f"![{f}](img/{f})" for f in figures[1:]), "",
@@ -535,7 +579,7 @@ def write_page(result: SuiteResult, sets: dict[str, list[str]], costs, throughpu
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="benchmark_suite", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="one world per set (a smoke run)")
-    parser.add_argument("--seeds", type=int, default=6, help="worlds per random set (default 6)")
+    parser.add_argument("--seeds", type=int, default=10, help="worlds per random set (default 10)")
     parser.add_argument("--jobs", type=int, default=1, choices=(1, 2), help="worker processes")
     parser.add_argument("--out", type=Path, default=Path("results/suite"), help="output directory (plots)")
     parser.add_argument("--docs-dir", type=Path, default=config_file("iapf_planner.yaml").parents[1] / "docs",
@@ -547,16 +591,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     began = time.perf_counter()
     sets = suite_sets(args.seeds, args.quick)
     result = run_suite(sets, PLANNERS, args.jobs, not args.no_progress)
-    costs = step_costs_ms(steps=50 if args.quick else 200)
-    names = THROUGHPUT_WORLDS[:2] if args.quick else THROUGHPUT_WORLDS
-    throughput = {jobs: throughput_worlds_per_min(jobs, names) for jobs in (1, 2)}
+    figures = measure_speed(args.quick)
     result.wall_s = time.perf_counter() - began
     command = "benchmark_suite " + " ".join(sys.argv[1:] if argv is None else argv)
-    page = write_page(result, sets, costs, throughput, args.docs_dir, args.out, command.strip(),
-                      len(names))
+    page = write_page(result, sets, figures, args.docs_dir, args.out, command.strip())
     print(summary_table(result, sets))
     print(guidance_section(result.rows, sets))
-    print(speed_section(costs, throughput))
+    print(speed_section(figures))
     print(f"wrote {page} ({result.wall_s / 60.0:.1f} min)")
     return 0
 
