@@ -7,8 +7,9 @@
    start-up and shutdown included, and over the run alone (from the planner's first /iapf/status to its last:
    until the planner's first step sim_world runs at real time, so start-up weighs on a short episode).
 3. Latency: the process graph paced at real time (real_time_factor 1); a probe node on the same ROS domain
-   takes the wall time of each /scan it receives and of the first /cmd_vel after it (the planner replans at
-   once on a scan), reported as a fraction of the scan period.
+   takes the wall time of each /scan it receives and of the first /iapf/status whose ``scan_stamp_s`` is that
+   scan's stamp (the planner steps at once on a scan and publishes the Twist just before that status, so this
+   bounds the scan-to-Twist latency from above), reported as a fraction of the scan period.
 Real-time factor = simulated seconds / wall seconds of the episode (start-up excluded for in-process).
 """
 from __future__ import annotations
@@ -21,7 +22,6 @@ import time
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Twist
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -33,25 +33,33 @@ from iapf_bringup.inprocess import run_in_process
 from iapf_common.dds import DomainClaim, isolate_this_process
 
 
+def stamp_s(stamp) -> float:
+    """Seconds of a builtin_interfaces/Time, computed as the planner does (its status prints the same digits)."""
+    return (stamp.sec * 1_000_000_000 + stamp.nanosec) * 1e-9
+
+
 class GraphProbe(Node):
-    """Wall arrival times of /scan and of the first /cmd_vel after each scan; wall and sim time of the first
-    and the last /iapf/status."""
+    """Wall arrival time of each /scan and of the first planner status stepped on it; wall and sim time of the
+    first and the last /iapf/status."""
 
     def __init__(self, context):
         super().__init__("graph_probe", context=context)
-        self.pending_scan_s = None
+        self.scan_arrivals_s: dict[str, float] = {}  # scan stamp (as the status prints it) -> wall arrival
         self.latencies_s = []
         self.scan_period_s = None
         self.first_status: tuple[float, float] | None = None
         self.last_status: tuple[float, float] | None = None
         self.create_subscription(LaserScan, "/scan", self._on_scan, qos_profile_sensor_data)
-        self.create_subscription(Twist, "/cmd_vel", self._on_cmd_vel, 10)
         self.create_subscription(DiagnosticArray, "/iapf/status", self._on_status, 10)
 
     def _on_status(self, message: DiagnosticArray) -> None:
-        sim_s = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
-        self.last_status = (time.perf_counter(), sim_s)
+        now_s = time.perf_counter()
+        self.last_status = (now_s, stamp_s(message.header.stamp))
         self.first_status = self.first_status or self.last_status
+        values = {kv.key: kv.value for status in message.status for kv in status.values}
+        arrival_s = self.scan_arrivals_s.pop(values.get("scan_stamp_s"), None)
+        if arrival_s is not None:
+            self.latencies_s.append(now_s - arrival_s)
 
     def run_real_time_factor(self) -> float:
         """Sim seconds per wall second from the planner's first status to its last."""
@@ -59,13 +67,8 @@ class GraphProbe(Node):
         return (sim_1 - sim_0) / (wall_1 - wall_0)
 
     def _on_scan(self, message: LaserScan) -> None:
-        self.pending_scan_s = time.perf_counter()
+        self.scan_arrivals_s[f"{stamp_s(message.header.stamp):.9f}"] = time.perf_counter()
         self.scan_period_s = message.scan_time
-
-    def _on_cmd_vel(self, _message: Twist) -> None:
-        if self.pending_scan_s is not None:
-            self.latencies_s.append(time.perf_counter() - self.pending_scan_s)
-            self.pending_scan_s = None
 
 
 def probed_process_run(scenario: str, domain_id: int, real_time_factor: float) -> tuple[GraphProbe, dict]:

@@ -62,12 +62,14 @@ def graph(
     bag_name: str = "",
     planner_overrides: Mapping[str, Any] | None = None,
     sim_overrides: Mapping[str, Any] | None = None,
+    rerun_rrd: str | None = None,
 ) -> list[NodeLaunch]:
     """The nodes of a run of ``scenario`` (a name under config/scenarios or a path).
 
     ``drive`` selects how sim_world moves the robot: from the kinematics node's ``/joint_commands`` (the full
     chain) or directly from ``/cmd_vel`` (planner-only runs, no kinematics node). ``record_dir`` adds the
     MCAP recorder, writing ``<record_dir>/<bag_name>/`` (empty name: rosbag2's timestamped default).
+    ``rerun_rrd`` adds the live Rerun bridge, saving to that .rrd file (a path ending in ``/``: a dated name there).
     """
     if drive not in ("joint_commands", "cmd_vel"):
         raise ValueError(f"drive must be 'joint_commands' or 'cmd_vel', got {drive!r}")
@@ -88,6 +90,9 @@ def graph(
         nodes.append(NodeLaunch("bag_recorder", "iapf_bringup.recorder_node",
                                 "iapf_bringup.recorder_node:BagRecorderNode",
                                 {"output_dir": record_dir, "bag_name": bag_name}))
+    if rerun_rrd is not None:
+        nodes.append(NodeLaunch("rerun_bridge", "iapf_bringup.rerun_bridge",
+                                "iapf_bringup.rerun_bridge:RerunBridgeNode", {"rrd_path": rerun_rrd}))
     return nodes
 
 

@@ -72,14 +72,14 @@ def stop(processes: dict[str, subprocess.Popen], grace_s: float = 10.0) -> None:
 
 def episode_graph(scenario: str, summary_path: Path, algorithm: str = "iapf", drive: str = "joint_commands",
                   record_dir: str | None = None, bag_name: str = "", planner_overrides: Mapping[str, Any] | None = None,
-                  sim_overrides: Mapping[str, Any] | None = None) -> list[NodeLaunch]:
+                  sim_overrides: Mapping[str, Any] | None = None, rerun_rrd: str | None = None) -> list[NodeLaunch]:
     """The graph of one episode as processes: the scenario's planner overrides (then ``planner_overrides``),
     sim_world writing its summary to ``summary_path`` and shutting down at the episode end."""
     path = resolve_scenario_path(scenario)
     return graph(str(path), algorithm, drive, record_dir, bag_name,
                  planner_overrides={**load_scenario(path).planner_overrides, **(planner_overrides or {})},
                  sim_overrides={"summary_path": str(summary_path), "shutdown_on_episode_end": True,
-                                **(sim_overrides or {})})
+                                **(sim_overrides or {})}, rerun_rrd=rerun_rrd)
 
 
 def guidance_overrides(scenario: str) -> dict[str, Any]:
@@ -90,18 +90,20 @@ def guidance_overrides(scenario: str) -> dict[str, Any]:
 
 def run(scenario: str, algorithm: str = "iapf", drive: str = "joint_commands", record_dir: str | None = "bags",
         bag_name: str = "", real_time_factor: float = 0.0, wall_timeout_s: float = 600.0, sink=sys.stdout,
-        domain_id: int | None = None, planner_overrides: Mapping[str, Any] | None = None) -> dict:
+        domain_id: int | None = None, planner_overrides: Mapping[str, Any] | None = None,
+        rerun_rrd: str | None = None) -> dict:
     """Run one episode of ``scenario`` through the process graph and return sim_world's summary.
 
     ``domain_id`` None claims a free ROS domain for the run; a caller that holds one (to watch the run) passes it.
     ``planner_overrides`` go over the scenario's planner values (e.g. :func:`guidance_overrides`).
+    ``rerun_rrd`` also runs the live Rerun bridge, saving to that .rrd (see :func:`iapf_bringup.graph.graph`).
     """
     claim = DomainClaim() if domain_id is None else None
     domain_id = claim.domain_id if claim else domain_id
     with tempfile.TemporaryDirectory() as scratch:
         summary_path = Path(scratch) / "summary.json"
         nodes = episode_graph(scenario, summary_path, algorithm, drive, record_dir, bag_name, planner_overrides,
-                              sim_overrides={"real_time_factor": real_time_factor})
+                              sim_overrides={"real_time_factor": real_time_factor}, rerun_rrd=rerun_rrd)
         env = isolated_environment(domain_id)
         sink.write(f"launch_graph: {len(nodes)} nodes on ROS_DOMAIN_ID={domain_id}: "
                    f"{', '.join(node.name for node in nodes)}\n")
@@ -131,6 +133,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--record-dir", default="bags", help="MCAP output directory")
     parser.add_argument("--bag-name", default="", help="bag directory name (default: rosbag2_<date>-<time>)")
     parser.add_argument("--no-record", action="store_true", help="do not start the recorder")
+    parser.add_argument("--rerun", metavar="RRD", default=None,
+                        help="also run the live Rerun bridge, saving to this .rrd (ending in /: a dated name there)")
     parser.add_argument("--real-time-factor", type=float, default=0.0, help="0 runs as fast as the graph allows")
     parser.add_argument("--wall-timeout-s", type=float, default=600.0)
     args = parser.parse_args(argv)
@@ -138,7 +142,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         parser.error("--guidance guides the IAPF: use it with --algorithm iapf")
     summary = run(args.scenario, args.algorithm, args.drive, None if args.no_record else args.record_dir,
                   args.bag_name, args.real_time_factor, args.wall_timeout_s,
-                  planner_overrides=guidance_overrides(args.scenario) if args.guidance else None)
+                  planner_overrides=guidance_overrides(args.scenario) if args.guidance else None, rerun_rrd=args.rerun)
     print(json.dumps(summary, indent=2))
     sys.exit(0 if summary.get("reached_goal") else EXIT_GOAL_NOT_REACHED)
 

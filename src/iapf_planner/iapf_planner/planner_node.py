@@ -83,6 +83,7 @@ class PlannerNode(Node):
         self.create_timer(GRID_PUBLISH_PERIOD_S, self._publish_grid)
         self.last_result: PipelineResult | None = None
         self.last_step_t_s = math.nan
+        self._scan_stamp_s = math.nan  # of the latest accepted scan, reported in the status (latency probes)
         self._reported = None
 
     def _on_parameters_set(self, parameters) -> None:
@@ -118,6 +119,8 @@ class PlannerNode(Node):
         problem = self.pipeline.on_scan(scan)
         if problem:
             self.get_logger().warn(f"rejecting /scan: {problem}", throttle_duration_sec=2.0)
+        else:
+            self._scan_stamp_s = scan.t_s
         self.control_step()
 
     def _on_tag0(self, message: PoseWithCovarianceStamped) -> None:
@@ -204,6 +207,7 @@ class PlannerNode(Node):
             KeyValue(key="rejected_inputs", value=rejected),
             KeyValue(key="last_rejection", value=pipeline.last_rejection),
             KeyValue(key="clock_jumps", value=str(pipeline.clock_jumps)),
+            KeyValue(key="scan_stamp_s", value=f"{self._scan_stamp_s:.9f}"),
             KeyValue(key="guidance", value=result.guidance.mode if result.guidance is not None else "off")])
         array = DiagnosticArray(status=[status])
         array.header.stamp = Time(nanoseconds=int(round(t_s * 1e9))).to_msg()
