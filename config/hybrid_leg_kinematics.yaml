@@ -7,7 +7,8 @@ hybrid_leg_kinematics:
     control_rate_hz: 10.0              # paper: 0.1 s sampling time
     visualization_rate_hz: 2.0         # /legs/poses and /legs/markers
     cmd_vel_timeout_s: 0.5
-    body_height_m: 0.785               # hip above ground, held by the auxiliary cylinders
+    body_height_m: 0.785               # hip above ground, held by the auxiliary cylinders; runtime: ros2 param set
+                                       # (0.71..0.80 m with robot_geometry.yaml, else refused with the reason)
     max_drive_wheel_speed_radps: 10.0  # 0.8 m/s at the 0.08 m wheel radius
     max_guide_wheel_speed_radps: 20.0
     mode_switch_duration_s: 2.0

@@ -5,6 +5,8 @@ foot leg's auxiliary cylinders are retracted (feet up), and the tricycle mapping
 the wheels are locked and the stepping gait moves both arch frames, solved by the closed-loop IK every control
 step; the auxiliary cylinders hold the body height. A switch to foot mode first lowers the feet
 (``mode_switch_duration_s``); a switch to wheel mode first finishes the gait at rest, then raises the feet.
+A new ``body_height_m`` (already validated against the auxiliary stroke) is reached along a minimum-jerk ramp
+of ``mode_switch_duration_s`` from the height commanded at that moment, in any mode.
 A command older than ``cmd_vel_timeout_s`` counts as zero. No rclpy here.
 """
 from __future__ import annotations
@@ -14,11 +16,14 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
+from iapf_common.parameters import validate
+
 from hybrid_leg_kinematics.gait import GaitParams, SteppingGait, minimum_jerk
 from hybrid_leg_kinematics.geometry import LEG_NAMES, RobotGeometry, auxiliary_rod_ends_m
 from hybrid_leg_kinematics.joint_names import (AUX_CYLINDERS, GUIDE_STEERING, GUIDE_WHEEL, JOINT_NAMES,
                                                LEFT_DRIVE_WHEEL, MAIN_CYLINDERS, RIGHT_DRIVE_WHEEL)
 from hybrid_leg_kinematics.parallel_leg_ik import ParallelLegIk
+from hybrid_leg_kinematics.params import PARAMETERS, RULES
 from hybrid_leg_kinematics.tricycle import wheel_command_from_twist
 
 _INDEX = {name: i for i, name in enumerate(JOINT_NAMES)}
@@ -60,10 +65,14 @@ class KinematicsController:
         self._previous_t_s: Optional[float] = None
         self._positions = np.zeros(len(JOINT_NAMES))
         self._steering_rad = 0.0
+        self._body_height_m = values["body_height_m"]
+        self._height_ramp = (0.0, self._body_height_m, self._body_height_m)  # (start t, from, to)
 
     def update_values(self, values: Mapping[str, Any]) -> None:
-        """Take runtime parameter changes (mode, timeout, wheel speed limits)."""
-        self.values.update(values)
+        """Take runtime parameter changes (mode, body height, timeout, wheel speed limits), validated with the
+        node's schema and rules: ParameterError (nothing changed) for an unknown name, an out-of-range value or
+        a body height the auxiliary stroke cannot hold."""
+        self.values = validate(PARAMETERS, {**self.values, **values}, RULES)
         self.requested_mode = self.values["mode"]
 
     def set_command(self, t_s: float, v_mps: float, omega_radps: float) -> None:
@@ -79,8 +88,16 @@ class KinematicsController:
             return 0.0, 0.0
         return self._command
 
-    def _ground_z_m(self) -> float:
-        return -self.values["body_height_m"]
+    def _body_height_at(self, t_s: float) -> float:
+        """Commanded hip height at ``t_s``: ramps to a changed ``body_height_m`` (a clock going back ends it)."""
+        target_m = self.values["body_height_m"]
+        if target_m != self._height_ramp[2]:
+            self._height_ramp = (t_s, self._body_height_m, target_m)
+        start_s, from_m, to_m = self._height_ramp
+        elapsed_s = t_s - start_s
+        share = 1.0 if elapsed_s < 0.0 else minimum_jerk(elapsed_s / self.values["mode_switch_duration_s"])
+        self._body_height_m = from_m + share * (to_m - from_m)
+        return self._body_height_m
 
     def _advance_state(self, t_s: float) -> None:
         switch_s = self.values["mode_switch_duration_s"]
@@ -125,7 +142,8 @@ class KinematicsController:
                 body = (wheel.v_mps, wheel.omega_radps)
                 if wheel.scale < 1.0:
                     warnings.append(f"wheel speed limit: command scaled by {wheel.scale:.3f}")
-        contact_z = {leg: self._ground_z_m() + lifts[leg] for leg in LEG_NAMES}
+        ground_z_m = -self._body_height_at(t_s)
+        contact_z = {leg: ground_z_m + lifts[leg] for leg in LEG_NAMES}
         results = self._solve_ik(poses, contact_z)
         aux = {leg: results[leg].aux_lengths_m for leg in LEG_NAMES}
         foot_raised = self.geometry.legs["foot"].aux_min_length_m

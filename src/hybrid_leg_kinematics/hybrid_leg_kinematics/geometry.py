@@ -19,6 +19,7 @@ import numpy as np
 
 PLATE_ANGLES_RAD = np.array([0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0])
 LEG_NAMES = ("foot", "wheel")
+AUX_LIMIT_TOLERANCE_M = 1e-12  # floating point slack on the auxiliary stroke ends
 
 
 @dataclass(frozen=True)
@@ -189,3 +190,19 @@ def auxiliary_rod_ends_m(leg: LegGeometry, pose: np.ndarray, aux_lengths_m: np.n
     pose = np.asarray(pose, dtype=float)
     mounts = leg.auxiliary_mounts_m - np.outer(aux_lengths_m, (0.0, 0.0, 1.0))
     return mounts @ pose[:3, :3].T + pose[:3, 3]
+
+
+def body_height_range_m(geometry: RobotGeometry) -> tuple[float, float]:
+    """Hip heights above flat ground ``(low, high)`` that every auxiliary cylinder of both legs holds within its
+    stroke with the legs at home (the gait keeps the arch frames level, so this holds throughout foot mode).
+
+    The length at home is affine in the height: ``s_j(h) = s_j(0) + h / R_zz``. ``low > high`` when no height
+    fits.
+    """
+    lows, highs = [], []
+    for leg in geometry.legs.values():
+        base = auxiliary_lengths_m(leg, leg.home_pose, 0.0)
+        per_metre = 1.0 / leg.home_pose[2, 2]
+        lows.append(((leg.aux_min_length_m - base) / per_metre).max())
+        highs.append(((leg.aux_max_length_m - base) / per_metre).min())
+    return float(max(lows)), float(min(highs))

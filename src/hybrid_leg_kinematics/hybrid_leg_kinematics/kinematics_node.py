@@ -6,7 +6,9 @@ gait moves on its own), publishes
 ``/joint_commands`` (sensor_msgs/JointState, names and units in the package README), ``/legs/poses``
 (geometry_msgs/PoseArray: hip platform, foot arch, wheel arch), ``/legs/markers`` (visualization_msgs/MarkerArray)
 and ``/legs/body_twist`` (geometry_msgs/TwistStamped: the body twist the commanded joints produce). Mode by the
-``mode`` parameter or the ``~/set_foot_mode`` service (std_srvs/SetBool). The geometry comes from
+``mode`` parameter or the ``~/set_foot_mode`` service (std_srvs/SetBool). ``body_height_m`` and the other
+non-read-only parameters can be changed at runtime (``ros2 param set``): the change is validated with the
+package's ParameterSpec schema and rules and refused with the reason when invalid. The geometry comes from
 ``config/robot_geometry.yaml`` unless ``geometry.*`` parameters are given.
 """
 from __future__ import annotations
@@ -78,7 +80,8 @@ class KinematicsNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_parameters_set(self, parameters) -> None:
-        self.controller.update_values({p.name: p.value for p in parameters})
+        # Runs after the on-set callback of declare_and_validate accepted the change with the same schema.
+        self.controller.update_values({p.name: p.value for p in parameters if p.name in self.controller.values})
 
     def _on_cmd_vel(self, msg: Twist) -> None:
         try:

@@ -18,7 +18,7 @@ from typing import Mapping, Optional
 
 import numpy as np
 
-from hybrid_leg_kinematics.geometry import RobotGeometry, auxiliary_lengths_m, check_pose
+from hybrid_leg_kinematics.geometry import AUX_LIMIT_TOLERANCE_M, RobotGeometry, auxiliary_lengths_m, check_pose
 from hybrid_leg_kinematics.pinocchio_model import (arch_pose, build_robot_model, set_arch_pose,
                                                    solve_closed_loops)
 from hybrid_leg_kinematics.workspace import nearest_reachable_pose, pose_violations
@@ -56,9 +56,9 @@ class LegFkResult:
 
 def _aux_lengths(leg, pose, contact_z_m) -> tuple[np.ndarray, list[str]]:
     lengths = auxiliary_lengths_m(leg, pose, contact_z_m)
+    low, high = leg.aux_min_length_m - AUX_LIMIT_TOLERANCE_M, leg.aux_max_length_m + AUX_LIMIT_TOLERANCE_M
     problems = [f"auxiliary cylinder {j + 1} length {s:.4f} m outside [{leg.aux_min_length_m:.4f}, "
-                f"{leg.aux_max_length_m:.4f}] m" for j, s in enumerate(lengths)
-                if not leg.aux_min_length_m - 1e-12 <= s <= leg.aux_max_length_m + 1e-12]
+                f"{leg.aux_max_length_m:.4f}] m" for j, s in enumerate(lengths) if not low <= s <= high]
     return np.clip(lengths, leg.aux_min_length_m, leg.aux_max_length_m), problems
 
 

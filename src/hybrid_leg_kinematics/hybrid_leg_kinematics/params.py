@@ -69,11 +69,14 @@ NODE_PARAMETERS = (
     ParameterSpec("visualization_rate_hz", 2.0, "Rate of /legs/poses and /legs/markers (sim time).", 0.1, 200.0,
                   read_only=True),
     ParameterSpec("cmd_vel_timeout_s", 0.5, "No /cmd_vel for this long means stop (sim time).", 0.01, 10.0),
-    ParameterSpec("body_height_m", 0.785, "Hip platform height above flat ground, set by the auxiliary cylinders.",
-                  0.1, 5.0, read_only=True),
+    ParameterSpec("body_height_m", 0.785,
+                  "Hip platform height above flat ground, set by the auxiliary cylinders; changeable at runtime "
+                  "(reached over mode_switch_duration_s; a height the auxiliary stroke cannot hold is refused).",
+                  0.1, 5.0),
     ParameterSpec("max_drive_wheel_speed_radps", 10.0, "Drive wheel speed limit.", 0.1, 500.0),
     ParameterSpec("max_guide_wheel_speed_radps", 20.0, "Guide wheel speed limit.", 0.1, 500.0),
-    ParameterSpec("mode_switch_duration_s", 2.0, "Time to move the auxiliary cylinders on a mode switch.",
+    ParameterSpec("mode_switch_duration_s", 2.0,
+                  "Time to move the auxiliary cylinders on a mode switch or a body_height_m change.",
                   0.1, 30.0, read_only=True),
     ParameterSpec("gait.step_period_s", 2.0, "Foot mode: one full cycle (each leg swings once).", 0.2, 60.0, read_only=True),
     ParameterSpec("gait.lift_height_m", 0.04, "Foot mode: swing leg arch-frame lift.", 0.0, 0.5,
@@ -104,16 +107,24 @@ def _main_stroke_holds_home(values: Mapping[str, Any]) -> Optional[str]:
 
 
 def _auxiliary_stroke_holds_body_height(values: Mapping[str, Any]) -> Optional[str]:
-    from hybrid_leg_kinematics.geometry import RobotGeometry, auxiliary_lengths_m
+    from hybrid_leg_kinematics.geometry import (AUX_LIMIT_TOLERANCE_M, RobotGeometry, auxiliary_lengths_m,
+                                                body_height_range_m)
 
     geometry = RobotGeometry.from_values(values)
-    ground_z_m = -values["body_height_m"]
+    height_m = values["body_height_m"]
+    low_m, high_m = body_height_range_m(geometry)
+    if low_m - AUX_LIMIT_TOLERANCE_M <= height_m <= high_m + AUX_LIMIT_TOLERANCE_M:
+        return None
+    problems = []
     for leg in geometry.legs.values():
-        lengths = auxiliary_lengths_m(leg, leg.home_pose, ground_z_m)
-        if lengths.min() < leg.aux_min_length_m or lengths.max() > leg.aux_max_length_m:
-            return (f"body_height_m {values['body_height_m']}: {leg.name} leg auxiliary lengths "
-                    f"{lengths.round(4).tolist()} m outside [{leg.aux_min_length_m}, {leg.aux_max_length_m}] m")
-    return None
+        lengths = auxiliary_lengths_m(leg, leg.home_pose, -height_m)
+        if (lengths.min() < leg.aux_min_length_m - AUX_LIMIT_TOLERANCE_M
+                or lengths.max() > leg.aux_max_length_m + AUX_LIMIT_TOLERANCE_M):
+            problems.append(f"{leg.name} leg auxiliary lengths {lengths.round(6).tolist()} m outside "
+                            f"[{leg.aux_min_length_m}, {leg.aux_max_length_m}] m")
+    reach = f"the auxiliary stroke holds {low_m:.6g}..{high_m:.6g} m" if low_m <= high_m else \
+        "no body height fits both legs' auxiliary strokes"
+    return f"body_height_m {height_m}: " + "; ".join(problems) + f" ({reach})"
 
 
 def _gait_stays_in_workspace(values: Mapping[str, Any]) -> Optional[str]:

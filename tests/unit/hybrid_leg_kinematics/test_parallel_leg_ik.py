@@ -67,12 +67,16 @@ def test_ik_agrees_with_the_closed_form_below_a_nanometre(ik):
             assert np.abs(results[leg].main_lengths_m - closed_form).max() < 1e-9
 
 
-def test_forward_kinematics_round_trip_over_a_grid(ik):
-    for pose in grid_poses():
-        assert not pose_violations(GEOMETRY.legs["foot"], pose)
-        lengths = ik.solve({"foot": pose})["foot"].main_lengths_m
-        ik.solve({"foot": GEOMETRY.legs["foot"].home_pose})
-        fk = ik.forward({"foot": lengths})["foot"]
+@pytest.mark.parametrize("leg", ["foot", "wheel"])
+def test_forward_kinematics_round_trip_over_a_grid(ik, leg):
+    poses = grid_poses()
+    assert len(poses) == 48
+    for pose in poses:
+        assert not pose_violations(GEOMETRY.legs[leg], pose)
+        lengths = ik.solve({leg: pose})[leg].main_lengths_m
+        assert np.abs(lengths - main_cylinder_lengths_m(GEOMETRY.legs[leg], pose)).max() < 1e-9
+        ik.solve({leg: GEOMETRY.legs[leg].home_pose})  # FK starts from home, not from the IK solution
+        fk = ik.forward({leg: lengths})[leg]
         assert fk.converged
         assert np.abs(fk.pose - pose).max() < 1e-9
 
