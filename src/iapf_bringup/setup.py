@@ -25,5 +25,6 @@ setup(
         'bag_play = iapf_bringup.player:main',
         'rerun_bridge = iapf_bringup.rerun_bridge:main',
         'bag_to_rrd = iapf_bringup.bag_to_rrd:main',
+        'bag_recover = iapf_bringup.bag_reader:main',
     ]},
 )

@@ -1,25 +1,38 @@
-"""Read rosbag2-layout MCAP bags (a bag directory or one ``.mcap`` file) without rclpy.
+"""Read rosbag2-layout MCAP bags (a bag directory or one ``.mcap`` file) without rclpy; recover unclosed ones.
 
-Reads in file order with the streaming MCAP reader, so it needs neither the summary section nor the footer:
-a file cut short by a crash is read up to its last complete chunk and reported as truncated. Files that are
-not MCAP, MCAP files of another profile than ``ros2`` and channels that are not ``cdr`` raise
+Reads in file order with the streaming MCAP reader, so it needs neither the summary section nor the footer.
+A file whose recording was not closed (the recorder crashed: the file ends after its last complete chunk
+with a footer but no summary, see :mod:`iapf_bringup.recorder`) and a file cut short anywhere (a partial copy,
+a full disk) are read up to their last complete chunk, with a note per file naming :func:`recover_bag`.
+Files that are not MCAP, MCAP files of another profile than ``ros2`` and channels that are not ``cdr`` raise
 :class:`BagReadError` with a one-line message.
+
+``bag_recover BAG [-o OUT]`` (``python -m iapf_bringup.bag_reader``) rewrites such a bag into a closed one
+(the ``mcap recover`` plus ``ros2 bag reindex`` of this stack): see :func:`recover_bag`.
 """
 from __future__ import annotations
 
+import argparse
+import shutil
 import struct
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator, Optional
+from typing import Iterable, Iterator, Optional, Sequence
 
 import yaml
 from mcap.exceptions import McapError
-from mcap.records import Channel, Header, Message, Metadata, Schema
+from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from iapf_bringup import mcap_layout as layout
+from iapf_bringup.recorder import BagWriteError, BagWriter
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+RECOVER_COMMAND = "bag_recover"
+RECOVER_HINT = f"; `{RECOVER_COMMAND} BAG` writes a closed copy"
+"""Ends the note on a file that was not closed or is cut short."""
+EXIT_ERROR = 1
 
 
 class BagReadError(RuntimeError):
@@ -112,10 +125,14 @@ def _records(path: Path, truncated: list[str]) -> Iterator[object]:
         try:
             for record in records:
                 count += isinstance(record, Message)
+                if isinstance(record, Footer) and record.summary_start == 0:
+                    truncated.append(f"{path.name}: not closed (no summary section: the recording ended without "
+                                     f"closing the bag, e.g. a crash), complete up to its last chunk, {count} "
+                                     f"messages{RECOVER_HINT}")
                 yield record
         except (McapError, struct.error, ValueError, EOFError) as error:
             truncated.append(f"{path.name}: truncated or corrupt after {count} messages "
-                             f"({type(error).__name__}: {error or 'file ends early'})")
+                             f"({type(error).__name__}: {error or 'file ends early'}){RECOVER_HINT}")
 
 
 def _iter_file(path: Path, topics: Optional[set[str]], truncated: list[str],
@@ -171,3 +188,76 @@ def inspect_bag(path: str | Path) -> BagInfo:
             info.end_ns = message.log_time_ns if first else max(info.end_ns, message.log_time_ns)
             first = False
     return info
+
+
+@dataclass
+class RecoveryReport:
+    """What :func:`recover_bag` wrote, and the notes on the source files (why they needed recovering)."""
+
+    output: Path
+    bag: layout.BagRecord
+    source_notes: list[str]
+
+
+def default_recovered_path(bag: str | Path) -> Path:
+    """``<bag_dir>_recovered`` beside a bag directory, ``<stem>_recovered`` beside a single ``.mcap`` file."""
+    bag = Path(bag)
+    return bag.with_name(f"{bag.stem if bag.is_file() else bag.name}_recovered")
+
+
+def recover_bag(bag: str | Path, output: Optional[str | Path] = None) -> RecoveryReport:
+    """Rewrite every readable message of ``bag`` into a new, closed bag directory ``output``.
+
+    One output file per source file, each with its chunk index, summary and ``rosbag2`` record, and the
+    ``metadata.yaml`` (what ``mcap recover`` and ``ros2 bag reindex`` give together). Messages keep topic,
+    type, stored definition, offered QoS, bytes and log time; publish time = log time and sequence numbers are
+    renumbered, as the recorder writes them. Topics without a readable message are not listed. Raises
+    BagReadError for unreadable or foreign bags, BagWriteError when ``output`` exists or cannot be written.
+    """
+    files = bag_files(bag)
+    report = RecoveryReport(Path(output) if output else default_recovered_path(bag), layout.BagRecord(), [])
+    definitions: dict[str, str] = {}
+    writer = BagWriter(report.output, definition_of=definitions.__getitem__)
+    try:
+        for file in files:
+            for channel, message in _iter_file(file, None, report.source_notes):
+                definitions.setdefault(message.type_name, message.schema_text)
+                writer.add_topic(message.topic, message.type_name, channel.metadata.get("offered_qos_profiles", ""))
+                writer.write(message.topic, message.type_name, message.data, message.log_time_ns)
+            writer.split()
+        report.bag = writer.close()
+    except BaseException:
+        try:
+            writer.close()
+        finally:
+            shutil.rmtree(report.output, ignore_errors=True)  # BagWriter created it (it refuses existing ones)
+        raise
+    return report
+
+
+def run(argv: Optional[Sequence[str]] = None) -> int:
+    """The ``bag_recover`` command; returns the exit status."""
+    parser = argparse.ArgumentParser(prog="bag_recover", description="Rewrite a bag whose recording was not "
+                                     "closed (or a file cut short) into a closed bag with summary and metadata.yaml.")
+    parser.add_argument("bag", help="bag directory or .mcap file")
+    parser.add_argument("-o", "--output", default=None,
+                        help="new bag directory (default: <bag>_recovered beside the bag; never overwritten)")
+    args = parser.parse_args(argv)
+    try:
+        report = recover_bag(args.bag, args.output)
+    except (BagReadError, BagWriteError) as error:
+        print(f"bag_recover: error: {error}", file=sys.stderr)
+        return EXIT_ERROR
+    for note in report.source_notes:
+        print(f"bag_recover: {note.removesuffix(RECOVER_HINT)}", file=sys.stderr)
+    print(f"bag_recover: wrote {report.bag.message_count} messages in {len(report.bag.files)} files to "
+          f"{report.output}")
+    return 0
+
+
+def main() -> None:
+    sys.exit(run())
+
+
+if __name__ == "__main__":
+    main()

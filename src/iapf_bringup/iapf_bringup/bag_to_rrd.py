@@ -2,7 +2,9 @@
 
 Messages are decoded with ``mcap_ros2`` from the definition text stored in the bag (no rclpy, no message
 packages needed), fed to :class:`iapf_bringup.rerun_mapping.RerunMapper` at their log (sim) times, and saved
-with the :func:`~iapf_bringup.rerun_mapping.blueprint` layout. Headless: nothing is spawned.
+with the :func:`~iapf_bringup.rerun_mapping.blueprint` layout. Headless: nothing is spawned. A bag whose recording
+was not closed (crash) or that is cut short is converted as far as it is readable, after a ``warning:`` line per
+such file naming the recovery command (:func:`iapf_bringup.bag_reader.recover_bag`).
 """
 from __future__ import annotations
 

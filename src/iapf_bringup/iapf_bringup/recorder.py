@@ -2,9 +2,15 @@
 
 ``BagWriter`` takes already serialized CDR messages ``(topic, type_name, data, log_time_ns)`` and writes
 ``<bag_dir>/<name>_<i>.mcap`` files with zstd-compressed chunks plus ``<bag_dir>/metadata.yaml``, like
-``ros2 bag record -s mcap --max-bag-size/--max-bag-duration``. Completed chunks are handed to the operating
-system at once, and :meth:`BagWriter.flush` closes the open chunk, so a crash leaves every file readable up
-to its last complete chunk. Also holds the ``bag_recorder`` node's parameter schema and topic selection.
+``ros2 bag record -s mcap --max-bag-size/--max-bag-duration``. Also holds the ``bag_recorder`` node's
+parameter schema and topic selection.
+
+Crash safety: every completed chunk is handed to the operating system at once (one ``write`` together with
+an end-of-file trailer, see :class:`TrailedStream`), and :meth:`BagWriter.flush` closes the open chunk. Between
+two writes each file is therefore a complete MCAP file without summary section, ending after its last complete
+chunk with a Data End record, a Footer whose ``summary_start`` is 0 and the closing magic: a recorder killed at
+any moment (SIGKILL, ``os._exit``) leaves files that standard MCAP readers read to the last complete chunk.
+``close`` replaces the trailer by the summary, so a finished file is byte for byte what the MCAP writer writes.
 """
 from __future__ import annotations
 
@@ -13,7 +19,9 @@ import time
 from pathlib import Path
 from typing import IO, Callable, Mapping, Optional
 
-from mcap.writer import CompressionType, Writer
+from mcap.data_stream import RecordBuilder
+from mcap.records import DataEnd, Footer
+from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
 
 from iapf_common.parameters import ParameterSpec
 from iapf_bringup import mcap_layout as layout
@@ -92,10 +100,59 @@ def open_for_writing(path: Path) -> IO[bytes]:
     return open(path, "xb")
 
 
+def _unfinished_trailer() -> bytes:
+    builder = RecordBuilder()
+    DataEnd(data_section_crc=0).write(builder)
+    Footer(summary_start=0, summary_offset_start=0, summary_crc=0).write(builder)
+    return builder.end() + MCAP0_MAGIC
+
+
+UNFINISHED_TRAILER = _unfinished_trailer()
+"""What ends a file that is still being written: Data End (CRC 0: not available), Footer without summary, magic."""
+
+
+class TrailedStream:
+    """The stream the MCAP writer writes a file through: keeps the file a complete MCAP file at every flush.
+
+    ``write`` collects the writer's records; ``flush`` writes them at the end of what is committed, followed by
+    :data:`UNFINISHED_TRAILER`, in one write, and the next flush overwrites that trailer. ``close`` (after the
+    writer's ``finish``) writes the rest without trailer and cuts the file there. ``stream`` must be seekable.
+    """
+
+    def __init__(self, stream: IO[bytes]) -> None:
+        self._stream = stream
+        self._committed = 0
+        self._pending = bytearray()
+
+    def write(self, data: bytes) -> int:
+        self._pending += data
+        return len(data)
+
+    def tell(self) -> int:
+        return self._committed + len(self._pending)
+
+    def flush(self) -> None:
+        if not self._pending:
+            return
+        self._stream.seek(self._committed)
+        self._stream.write(bytes(self._pending) + UNFINISHED_TRAILER)
+        self._stream.flush()
+        self._committed += len(self._pending)
+        self._pending.clear()
+
+    def close(self) -> None:
+        try:
+            self._stream.seek(self._committed)
+            self._stream.write(bytes(self._pending))
+            self._stream.truncate()
+        finally:
+            self._stream.close()
+
+
 class _OpenFile:
     """One ``.mcap`` file being written: the stream, the MCAP writer and its schema/channel ids."""
 
-    def __init__(self, stream: IO[bytes], writer: Writer, record: layout.FileRecord) -> None:
+    def __init__(self, stream: TrailedStream, writer: Writer, record: layout.FileRecord) -> None:
         self.stream = stream
         self.writer = writer
         self.record = record
@@ -108,7 +165,7 @@ class BagWriter:
     """Writes serialized messages into a rosbag2-layout MCAP bag directory.
 
     ``definition_of(type_name)`` gives the ``ros2msg`` schema text (default: from the ``.msg`` files);
-    ``opener(path)`` opens a new file for binary writing (tests inject failing ones).
+    ``opener(path)`` opens a new file for seekable binary writing (tests inject failing ones).
     """
 
     def __init__(
@@ -185,6 +242,13 @@ class BagWriter:
             except OSError as error:
                 raise BagWriteError(f"flushing {self.bag_dir} failed: {error}") from error
 
+    def split(self) -> None:
+        """Finish the current file now; the next message starts a new one (what a size/duration split does)."""
+        try:
+            self._finish_file()
+        except OSError as error:
+            raise BagWriteError(f"finishing a file of {self.bag_dir} failed: {error}") from error
+
     def close(self) -> layout.BagRecord:
         """Finish the current file and write ``metadata.yaml``; returns the bag description."""
         if self.closed:
@@ -216,12 +280,13 @@ class BagWriter:
 
     def _start_file(self) -> _OpenFile:
         relative = f"{self.name}_{len(self.bag.files)}.mcap"
-        stream = self._opener(self.bag_dir / relative)
+        stream = TrailedStream(self._opener(self.bag_dir / relative))
         writer = Writer(stream, chunk_size=self._chunk_size, compression=self._compression)
         writer.start(profile=layout.PROFILE, library="iapf_bringup.recorder")
         record = layout.FileRecord(relative)
         self.bag.files.append(record)
         self._file = _OpenFile(stream, writer, record)
+        stream.flush()  # the new file is a complete (empty) MCAP file from here on
         return self._file
 
     def _channel_for(self, current: _OpenFile, topic: str) -> int:

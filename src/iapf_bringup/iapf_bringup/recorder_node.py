@@ -3,7 +3,9 @@
 The ``ros2 bag record -s mcap`` of this stack: periodic graph discovery, raw (serialized) subscriptions with a
 QoS adapted to the offers (reliable / transient local only when every publisher offers it), log time = the
 node clock (sim time with ``use_sim_time``). Write failures are logged and the data dropped; the node keeps
-running. The bag is closed (summary, ``metadata.yaml``) when the node is destroyed.
+running. The bag is closed (summary, ``metadata.yaml``) when the node is destroyed; a recorder killed before
+that leaves files complete up to their last chunk (at most ``chunk_flush_period_s`` of data lost), without
+summary and ``metadata.yaml`` (see :mod:`iapf_bringup.recorder`, :func:`iapf_bringup.bag_reader.recover_bag`).
 """
 from __future__ import annotations
 

@@ -1,16 +1,28 @@
-"""BagWriter / bag_reader round trips, checked with independent readers (mcap, mcap_ros2, Rerun's MCAP reader)."""
+"""BagWriter / bag_reader round trips, checked with independent readers (mcap, mcap_ros2, Rerun's MCAP reader);
+a recording process killed mid-run, its files read by standard tooling, recovered, converted and played."""
 import errno
+import io
 import os
+import signal
+import struct
+import subprocess
+import sys
+import textwrap
 
 import pytest
 import yaml
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
+from mcap.writer import Writer
 from mcap_ros2._dynamic import serialize_dynamic
+from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.reader import read_ros2_messages
 
 from iapf_bringup import mcap_layout as layout
-from iapf_bringup.bag_reader import BagReadError, bag_files, inspect_bag, iter_bag
-from iapf_bringup.recorder import BagWriteError, BagWriter, TopicSelection
+from iapf_bringup.bag_reader import (RECOVER_COMMAND, RECOVER_HINT, BagReadError, bag_files, inspect_bag, iter_bag,
+                                     recover_bag, run as recover_run)
+from iapf_bringup.recorder import BagWriteError, BagWriter, TopicSelection, TrailedStream
+
+MAGIC = b"\x89MCAP0\r\n"
 
 SCAN = "sensor_msgs/msg/LaserScan"
 TWIST = "geometry_msgs/msg/Twist"
@@ -115,9 +127,181 @@ def test_truncated_file_is_read_up_to_the_last_complete_chunk(tmp_path):
     all_times = sorted(1_000_000_000 + i * 100_000_000 + d for i in range(200) for d in (0, 5))
     last_complete_ns = max(c.message_end_time for c in complete)
     assert [m.log_time_ns for m in messages] == [t for t in all_times if t <= last_complete_ns]
-    assert len(notes) == 1 and "run_0.mcap: truncated or corrupt after" in notes[0]
+    assert len(notes) == 1 and "run_0.mcap: truncated or corrupt after" in notes[0] and RECOVER_COMMAND in notes[0]
     info = inspect_bag(path)
     assert info.message_count == len(messages) and info.truncated
+    report = recover_bag(path)
+    assert report.output == tmp_path / "run" / "run_0_recovered" and report.source_notes == notes
+    recovered = report.output / "run_0_recovered_0.mcap"
+    with open(recovered, "rb") as stream:
+        assert make_reader(stream).get_summary().statistics.message_count == len(messages)
+    assert [m.log_time_ns for m in read_ros2_messages(str(recovered))] == [m.log_time_ns for m in messages]
+    assert [m.data for m in iter_bag(report.output)] == [m.data for m in messages]
+
+
+def test_every_flush_leaves_a_complete_mcap_file_without_summary(tmp_path):
+    writer = BagWriter(tmp_path / "run", chunk_size_bytes=4096)
+    path = tmp_path / "run" / "run_0.mcap"
+    for i in range(120):
+        writer.write("/scan", SCAN, scan_bytes(i), i * 1_000_000)
+        if i % 30 == 29:
+            writer.flush()
+            on_disk = io.BytesIO(path.read_bytes())  # what a crash now would leave
+            assert make_reader(on_disk).get_summary() is None
+            on_disk.seek(0)
+            reader = NonSeekingReader(on_disk, validate_crcs=True, decoder_factories=[DecoderFactory()])
+            ranges = [m.decoded_message.ranges[0] for m in reader.iter_decoded_messages()]
+            assert ranges == [float(k) for k in range(i + 1)]
+    writer.close()
+    with open(path, "rb") as stream:
+        assert make_reader(stream).get_summary().statistics.message_count == 120
+
+
+def test_a_trailed_stream_ends_with_exactly_the_bytes_of_the_mcap_writer(tmp_path):
+    def write(stream):
+        writer = Writer(stream, chunk_size=1024)
+        writer.start(profile="ros2", library="test")
+        channel = writer.register_channel("/scan", "cdr", writer.register_schema(SCAN, "ros2msg", b"text"))
+        for i in range(50):
+            writer.add_message(channel, i, scan_bytes(i), i, i)
+            stream.flush()
+        writer.add_metadata("rosbag2", {"serialized_metadata": "x"})
+        writer.finish()
+
+    plain = io.BytesIO()
+    write(plain)
+    trailed = TrailedStream(open(tmp_path / "trailed.mcap", "wb"))
+    write(trailed)
+    # before close: Data End (opcode 0x0f, length 4, CRC 0), Footer (0x02, length 20, no summary), magic
+    unfinished_end = b"\x0f" + struct.pack("<QI", 4, 0) + b"\x02" + struct.pack("<QQQI", 20, 0, 0, 0) + MAGIC
+    assert (tmp_path / "trailed.mcap").read_bytes().endswith(unfinished_end)
+    trailed.close()
+    assert (tmp_path / "trailed.mcap").read_bytes() == plain.getvalue()
+
+
+CRASHING_RECORDER = textwrap.dedent("""
+    import sys, time
+    from mcap_ros2._dynamic import serialize_dynamic
+    from iapf_bringup import mcap_layout as layout
+    from iapf_bringup.recorder import BagWriter
+    TWIST = "geometry_msgs/msg/Twist"
+    encode = serialize_dynamic(TWIST, layout.full_message_definition(TWIST))[TWIST]
+    writer = BagWriter(sys.argv[1], max_bag_duration_s=0.1)
+    for i in range(100000):
+        writer.write("/cmd_vel", TWIST, encode({"linear": {"x": float(i)}}), 1_000_000_000 + i * 1_000_000)
+        if (i + 1) % 25 == 0:
+            writer.flush()
+            print(i + 1, flush=True)
+        time.sleep(0.0005)
+""")
+FLUSH_EVERY = 25
+KILL_AFTER = 230
+
+
+@pytest.fixture(scope="module")
+def crashed_bag(tmp_path_factory):
+    """A bag of a writer process SIGKILLed mid-run (1 ms of log time per message, files split every 0.1 s, the
+    open chunk closed every 25 messages); yields (bag_dir, the message count of its complete chunks)."""
+    bag_dir = tmp_path_factory.mktemp("crash") / "run"
+    process = subprocess.Popen([sys.executable, "-c", CRASHING_RECORDER, str(bag_dir)], stdout=subprocess.PIPE,
+                               text=True)
+    flushed = 0
+    while flushed < KILL_AFTER:
+        line = process.stdout.readline()
+        assert line, f"the writer ended early (status {process.poll()})"
+        flushed = int(line)
+    process.send_signal(signal.SIGKILL)
+    assert process.wait(timeout=10) == -signal.SIGKILL
+    printed = [int(line) for line in process.stdout.read().split()]
+    process.stdout.close()
+    yield bag_dir, max([flushed] + printed)
+
+
+def test_a_killed_recording_is_read_by_standard_readers_to_its_last_complete_chunk(crashed_bag):
+    bag_dir, flushed = crashed_bag
+    assert not (bag_dir / "metadata.yaml").exists()
+    files = bag_files(bag_dir)
+    assert files == [bag_dir / f"run_{i}.mcap" for i in range(len(files))] and len(files) >= 3
+    notes = []
+    values = [float(i) for i in range(len(list(iter_bag(bag_dir, truncated=notes))))]
+    # flushed: the last count printed after a flush; the kill may land between a flush and its print
+    assert len(values) in (flushed, flushed + FLUSH_EVERY)
+    assert len(notes) == 1 and notes[0].startswith(f"{files[-1].name}: not closed") and RECOVER_COMMAND in notes[0]
+    standard = []
+    for file in files:
+        with open(file, "rb") as stream:
+            standard += [message.log_time for _, _, message in make_reader(stream).iter_messages()]
+        standard_ros2 = [m.ros_msg.linear.x for m in read_ros2_messages(str(file))]
+        assert standard_ros2 == values[len(standard) - len(standard_ros2):len(standard)]
+    assert standard == [1_000_000_000 + i * 1_000_000 for i in range(len(values))]
+    with open(files[-1], "rb") as stream:
+        assert make_reader(stream).get_summary() is None  # the file was really left unclosed
+    with open(files[0], "rb") as stream:  # split files before the kill were closed
+        assert make_reader(stream).get_summary().statistics.message_count == 100
+
+
+def test_a_killed_recording_is_recovered_into_a_closed_bag(crashed_bag, tmp_path, capsys):
+    from rerun.chunk import McapReader
+
+    bag_dir, _ = crashed_bag
+    source = list(iter_bag(bag_dir))
+    assert recover_run([str(bag_dir), "-o", str(tmp_path / "recovered")]) == 0
+    out = capsys.readouterr()
+    assert f"wrote {len(source)} messages in {len(bag_files(bag_dir))} files" in out.out
+    assert "not closed" in out.err and RECOVER_HINT not in out.err  # no advice to run what just ran
+    recovered = bag_files(tmp_path / "recovered")  # now listed by metadata.yaml
+    metadata = yaml.safe_load((tmp_path / "recovered" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert metadata["message_count"] == len(source) and len(metadata["files"]) == len(bag_files(bag_dir))
+    assert [f["message_count"] for f in metadata["files"][:-1]] == [100] * (len(recovered) - 1)
+    standard = []
+    for file in recovered:
+        with open(file, "rb") as stream:
+            reader = make_reader(stream)
+            summary = reader.get_summary()
+            standard += [message.data for _, _, message in reader.iter_messages()]
+            (record,) = [m for m in reader.iter_metadata() if m.name == "rosbag2"]
+        assert summary.statistics.message_count == len(list(read_ros2_messages(str(file))))
+        assert summary.channels[1].metadata["offered_qos_profiles"] == ""
+        assert McapReader(str(file)).info().message_count == summary.statistics.message_count
+        assert yaml.safe_load(record.metadata["serialized_metadata"])["files"][-1]["path"] == file.name
+    assert standard == [m.data for m in source]
+    notes = []
+    assert [m.log_time_ns for m in iter_bag(tmp_path / "recovered", truncated=notes)] == \
+        [m.log_time_ns for m in source] and notes == []
+    assert recover_run([str(bag_dir), "-o", str(tmp_path / "recovered")]) == 1
+    assert "already exists" in capsys.readouterr().err
+
+
+def test_a_killed_recording_converts_to_rrd_with_a_warning(crashed_bag, tmp_path, capsys):
+    from iapf_bringup.bag_to_rrd import run as convert_run
+
+    bag_dir, _ = crashed_bag
+    count = len(list(iter_bag(bag_dir)))
+    assert convert_run([str(bag_dir), "-o", str(tmp_path / "crashed.rrd")]) == 0
+    out = capsys.readouterr()
+    assert f"logged {count} messages" in out.out
+    assert "warning: run_" in out.err and "not closed" in out.err and RECOVER_COMMAND in out.err
+
+
+@pytest.mark.ros
+def test_a_killed_recording_plays_with_a_warning(crashed_bag, capsys):
+    from iapf_bringup.player import run as play_run
+
+    bag_dir, _ = crashed_bag
+    count = len(list(iter_bag(bag_dir)))
+    assert play_run([str(bag_dir), "--rate", "10", "--order-gap", "0"]) == 0
+    err = capsys.readouterr().err
+    assert f"published {count} messages" in err
+    assert "not closed" in err and RECOVER_COMMAND in err and "playing what is readable" in err
+
+
+def test_recovery_of_unreadable_or_foreign_bags_is_a_clear_error_and_leaves_nothing(tmp_path, capsys):
+    (tmp_path / "text.mcap").write_text("hello, not a bag")
+    assert recover_run([str(tmp_path / "text.mcap")]) == 1
+    assert capsys.readouterr().err.strip().startswith("bag_recover: error: ")
+    assert not (tmp_path / "text_recovered").exists()
+    with pytest.raises(BagReadError, match="no such bag"):
+        recover_bag(tmp_path / "missing")
 
 
 def test_unreadable_and_foreign_files_are_clear_errors(tmp_path):

@@ -1,4 +1,5 @@
 """Rerun mapping: geometry helpers, the .rrd written (offline converter) loaded back and checked."""
+import dataclasses
 import math
 from types import SimpleNamespace as NS
 
@@ -52,8 +53,9 @@ def encoded(type_name, value):
     return serialize_dynamic(type_name, layout.full_message_definition(type_name))[type_name](value)
 
 
-def pose(x, y):
-    return {"position": {"x": x, "y": y, "z": 0.0}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
+def pose(x, y, yaw=0.0):
+    return {"position": {"x": x, "y": y, "z": 0.0},
+            "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}}
 
 
 def arrow(i, dx):
@@ -62,6 +64,26 @@ def arrow(i, dx):
 
 
 STEPS = 10
+SCAN = {"angle_min": -0.5, "angle_increment": 0.1, "range_min": 0.1, "range_max": 5.0,
+        "ranges": [1.0 + 0.1 * k for k in range(19)] + [9.0]}  # the last beam is beyond range_max: no point
+
+
+def robot_pose(i):
+    """The demo's ground truth at step i: driving along x while turning left."""
+    return 0.1 * i, 0.02 * i, 0.15 * i
+
+
+def moving_obstacles(i):
+    """The demo's /sim/obstacles at step i: (x, y, radius) of two moving obstacles (plus a deleted marker)."""
+    return [(2.0 + 0.1 * i, -1.0, 0.3), (3.0, 1.0 - 0.2 * i, 0.4)]
+
+
+def expected_scan_points(x, y, yaw, mount=(0.0, 0.0, 0.0)):
+    """World coordinates of the SCAN returns taken from a robot at (x, y, yaw) with the laser at ``mount``."""
+    laser_x = x + math.cos(yaw) * mount[0] - math.sin(yaw) * mount[1]
+    laser_y = y + math.sin(yaw) * mount[0] + math.cos(yaw) * mount[1]
+    bearings = [yaw + mount[2] + SCAN["angle_min"] + SCAN["angle_increment"] * k for k in range(19)]
+    return [[laser_x + r * math.cos(b), laser_y + r * math.sin(b)] for r, b in zip(SCAN["ranges"], bearings)]
 
 
 def write_demo_bag(bag_dir):
@@ -73,10 +95,13 @@ def write_demo_bag(bag_dir):
     for i in range(STEPS):
         t = 100_000_000 * (i + 1)
         writer.write("/sim/ground_truth", TOPIC_TYPES["/sim/ground_truth"], encoded(
-            TOPIC_TYPES["/sim/ground_truth"], {"pose": {"pose": pose(0.1 * i, 0.0)}}), t)
-        writer.write("/scan", TOPIC_TYPES["/scan"], encoded(TOPIC_TYPES["/scan"], {
-            "angle_min": 0.0, "angle_increment": 0.1, "range_min": 0.1, "range_max": 5.0,
-            "ranges": [2.0] * 20}), t + 1)
+            TOPIC_TYPES["/sim/ground_truth"], {"pose": {"pose": pose(*robot_pose(i))}}), t)
+        writer.write("/scan", TOPIC_TYPES["/scan"], encoded(TOPIC_TYPES["/scan"], SCAN), t + 1)
+        obstacles = [{"type": 3 - k, "action": 0, "id": k, "pose": pose(ox, oy), "scale": {"x": 2 * r, "y": 2 * r}}
+                     for k, (ox, oy, r) in enumerate(moving_obstacles(i))]
+        deleted = {"type": 3, "action": 2, "id": 9, "pose": pose(-7.0, -7.0), "scale": {"x": 1.0}}
+        writer.write("/sim/obstacles", TOPIC_TYPES["/sim/obstacles"], encoded(
+            TOPIC_TYPES["/sim/obstacles"], {"markers": obstacles + [deleted]}), t + 1)
         writer.write("/cmd_vel", TOPIC_TYPES["/cmd_vel"], encoded(
             TOPIC_TYPES["/cmd_vel"], {"linear": {"x": 0.05 * i}, "angular": {"z": 0.1}}), t + 2)
         writer.write("/iapf/markers", TOPIC_TYPES["/iapf/markers"], encoded(
@@ -117,9 +142,10 @@ def rows_by_entity(rrd_path):
 def test_bag_to_rrd_writes_every_entity_on_the_sim_time_timeline(tmp_path):
     write_demo_bag(tmp_path / "demo")
     report = convert(tmp_path / "demo", tmp_path / "demo.rrd", PARAMS)
-    assert report.logged == 2 + 7 * STEPS + 3 and not report.truncated
+    assert report.logged == 2 + 8 * STEPS + 3 and not report.truncated
     rows, timelines = rows_by_entity(tmp_path / "demo.rrd")
-    per_step = ["/world/robot", "/world/robot/heading", "/world/scan", "/world/forces/attractive",
+    per_step = ["/world/robot", "/world/robot/heading", "/world/scan", "/world/moving_obstacles",
+                "/world/forces/attractive",
                 "/world/forces/repulsive", "/world/forces/total", "/world/virtual_target", "/plots/v", "/plots/omega",
                 "/plots/mode", "/plots/guidance", "/plots/wheel_speeds/left_drive_wheel",
                 "/plots/wheel_speeds/right_drive_wheel",
@@ -190,6 +216,56 @@ def test_sim_time_values_and_scalars_are_the_logged_ones(tmp_path):
     assert times_ns == [100_000_000 * (i + 1) + 2 for i in range(STEPS)]
     values = [v[0] for v in batch.column(batch.schema.get_field_index("Scalars:scalars")).to_pylist()]
     assert values == pytest.approx([0.05 * i for i in range(STEPS)])
+
+
+def times_ns(rrd_path, entity):
+    times = []
+    for chunk in RrdReader(rrd_path).stream():
+        if chunk.entity_path == entity and TIMELINE in chunk.timeline_names:
+            batch = chunk.to_record_batch()
+            times += batch.column(batch.schema.get_field_index(TIMELINE)).cast("int64").to_pylist()
+    return times
+
+
+def test_moving_obstacles_carry_positions_and_radii_at_each_step(tmp_path):
+    write_demo_bag(tmp_path / "demo")
+    convert(tmp_path / "demo", tmp_path / "demo.rrd", PARAMS)
+    positions = column(tmp_path / "demo.rrd", "/world/moving_obstacles", "Points2D:positions")
+    radii = column(tmp_path / "demo.rrd", "/world/moving_obstacles", "Points2D:radii")
+    assert len(positions) == len(radii) == STEPS
+    for i in range(STEPS):
+        np.testing.assert_allclose(positions[i], [[x, y] for x, y, _ in moving_obstacles(i)], atol=1e-12)
+        assert radii[i] == pytest.approx([r for _, _, r in moving_obstacles(i)])
+    assert times_ns(tmp_path / "demo.rrd", "/world/moving_obstacles") == \
+        [100_000_000 * (i + 1) + 1 for i in range(STEPS)]
+
+
+def test_scan_points_are_in_the_world_frame_of_the_robot_pose(tmp_path):
+    write_demo_bag(tmp_path / "demo")
+    convert(tmp_path / "demo", tmp_path / "demo.rrd", PARAMS)
+    scans = column(tmp_path / "demo.rrd", "/world/scan", "Points2D:positions")
+    assert len(scans) == STEPS
+    for i in range(STEPS):
+        np.testing.assert_allclose(scans[i], expected_scan_points(*robot_pose(i)), atol=1e-5)  # float32 storage
+    robots = column(tmp_path / "demo.rrd", "/world/robot", "Points2D:positions")
+    np.testing.assert_allclose([r[0] for r in robots], [robot_pose(i)[:2] for i in range(STEPS)], atol=1e-6)
+
+
+def test_scan_points_use_the_laser_mount_of_the_planner_parameters(tmp_path):
+    mount = (0.3, -0.1, 0.25)
+    planner = dataclasses.replace(PLANNER, laser_x_m=mount[0], laser_y_m=mount[1], laser_yaw_rad=mount[2])
+    recording = rr.RecordingStream("test")
+    recording.save(str(tmp_path / "mount.rrd"))
+    mapper = RerunMapper(recording, PARAMS, planner)
+    odometry = NS(pose=NS(pose=NS(position=NS(x=1.5, y=-2.0, z=0.0),
+                                  orientation=NS(x=0.0, y=0.0, z=math.sin(1.2 / 2), w=math.cos(1.2 / 2)))))
+    assert mapper.handle("/odom", odometry, 1_000_000_000)
+    assert mapper.handle("/scan", NS(**SCAN), 1_000_000_001)
+    recording.flush()
+    recording.disconnect()
+    (points,) = column(tmp_path / "mount.rrd", "/world/scan", "Points2D:positions")
+    np.testing.assert_allclose(points, expected_scan_points(1.5, -2.0, 1.2, mount), atol=1e-5)
+    assert times_ns(tmp_path / "mount.rrd", "/world/scan") == [1_000_000_001]
 
 
 def test_mapper_logs_to_an_in_memory_stream_and_ignores_unmapped_topics():
