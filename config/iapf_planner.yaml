@@ -81,7 +81,7 @@ iapf_planner:
     tracker_smoothing: 0.5
     # Tracker: clusters wider than this are walls, kept static. [min 0.05, max 20.0]
     tracker_max_extent_m: 1.2
-    # Points within this distance of the UWB Tag1 take the tag's velocity. [min 0.01, max 5.0]
+    # Points within this distance of the UWB Tag1 take the tag's velocity and acceleration. [min 0.01, max 5.0]
     tag_radius_m: 0.5
     # Laser mount in base_link (must match lidar_sim's mount_*; no tf2 here).
     laser_x_m: 0.0
@@ -96,8 +96,10 @@ iapf_planner:
     # in heading (process noise). [min 0.0001, max 1.0] and [min 1e-05, max 1.0]
     odom_drift_mps: 0.02
     odom_heading_drift_radps: 0.005
-    # Time constant smoothing goal/Tag1 velocity and acceleration estimates. [min 0.0, max 10.0]
+    # Time constant smoothing the goal's velocity and acceleration estimates. [min 0.0, max 10.0]
     motion_smoothing_s: 0.3
+    # The same for Tag1 (pedestrian UWB fixes, ~0.1 m noise, differentiated twice). [min 0.0, max 10.0]
+    tag1_motion_smoothing_s: 1.0
     # Safety layer (src/iapf_planner/README.md "Safety layer"). A scan with more than this fraction of NaN beams
     # is rejected and holds the robot. [min 0.0, max 1.0]
     scan_max_invalid_ratio: 0.5

@@ -24,10 +24,10 @@ pytestmark = pytest.mark.ros
 class World:
     """Publishes what the sensors would for a robot at (0, 0) facing +x, goal (5, 0); records the outputs."""
 
-    def __init__(self, ros_context, executor, **planner_overrides):
+    def __init__(self, ros_context, executor, cli_args=None, **planner_overrides):
         overrides = [Parameter("use_sim_time", value=True)] + [
             Parameter(k, value=v) for k, v in planner_overrides.items()]
-        self.planner = PlannerNode(context=ros_context, parameter_overrides=overrides)
+        self.planner = PlannerNode(context=ros_context, parameter_overrides=overrides, cli_args=cli_args)
         self.probe = Node("planner_probe", context=ros_context)
         self.executor = executor
         executor.add_node(self.planner)
@@ -99,11 +99,41 @@ def test_fresh_sensors_drive_the_robot_toward_the_goal(ros_context, executor):
     assert [m.id for m in forces] == [0, 1, 2]
 
 
-def test_the_planner_never_listens_to_ground_truth(ros_context, executor):
-    world = World(ros_context, executor)
+@pytest.mark.parametrize("overrides, optional_topics", [
+    ({}, set()), ({"guidance_enabled": True, "guidance_use_map": True}, {"/map"})])
+def test_the_planner_never_listens_to_ground_truth_or_any_sim_topic(ros_context, executor, overrides,
+                                                                   optional_topics):
+    world = World(ros_context, executor, **overrides)
     topics = {s.topic_name for s in world.planner.subscriptions}
-    assert "/sim/ground_truth" not in topics
-    assert topics >= {"/scan", "/odom", "/uwb/tag0/pose", "/uwb/tag1/pose", "/goal_pose"}
+    assert not any(topic.startswith("/sim/") for topic in topics)
+    assert topics - {"/clock", "/parameter_events"} == {
+        "/scan", "/odom", "/uwb/tag0/pose", "/uwb/tag1/pose", "/goal_pose"} | optional_topics
+
+
+def test_stops_at_the_goal_and_reports_it(ros_context, executor):
+    world = World(ros_context, executor)
+    for _ in range(15):
+        world.tick(FREE)
+    assert world.twists[-1].linear.x == pytest.approx(0.2, abs=1e-6)
+    # the goal comes to the robot's odometry and Tag0 pose (0, 0), 0.05 m off: inside goal_tolerance_m (0.1 m)
+    for _ in range(5):
+        world.tick(FREE, goal_x=0.05)
+    assert world.last_status("mode") == "reached" and world.last_status("status") == "ok"
+    assert world.last_status("faults") == "" and world.statuses[-1].status[0].level == DiagnosticStatus.OK
+    assert float(world.last_status("distance_to_goal_m")) == pytest.approx(0.05, abs=0.01)
+    # the stop ramps at max_linear_accel_mps2 (1.0): 0.2 m/s to 0 within 0.2 s, then every twist is zero
+    assert all(t.linear.x == 0.0 and t.angular.z == 0.0 for t in world.twists[-4:])
+
+
+def test_cmd_vel_can_be_remapped(ros_context, executor):
+    world = World(ros_context, executor, cli_args=["--ros-args", "-r", "/cmd_vel:=/cmd_vel_raw"])
+    remapped = []
+    world.probe.create_subscription(Twist, "/cmd_vel_raw", remapped.append, 10)
+    for _ in range(15):
+        world.tick(FREE)
+    assert world.planner.cmd_pub.topic_name == "/cmd_vel_raw"
+    assert len(remapped) >= 15 and remapped[-1].linear.x == pytest.approx(0.2, abs=1e-6)
+    assert world.twists == [] and world.last_status("mode") == "goal"
 
 
 def test_scans_with_only_no_return_beams_keep_the_robot_going(ros_context, executor):
@@ -158,10 +188,14 @@ def test_an_obstacle_ahead_turns_the_robot_away(ros_context, executor):
     assert force_rep.points[1].x < force_rep.points[0].x  # repulsion points back, away from the post
 
 
+def seconds_of(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
 def first_zero_after(world, t_s):
     """Sim time of the first published zero twist after ``t_s`` (from the status stamps that follow each twist)."""
     for twist, status in zip(world.twists, world.statuses):
-        stamp_s = status.header.stamp.sec + status.header.stamp.nanosec * 1e-9
+        stamp_s = seconds_of(status.header.stamp)
         if stamp_s > t_s and twist.linear.x == 0.0 and twist.angular.z == 0.0:
             return stamp_s
     return math.inf
@@ -203,6 +237,29 @@ def test_a_clock_jumping_back_clears_the_history_and_resumes_on_fresh_data(ros_c
     for _ in range(10):
         world.tick(FREE)
     assert world.twists[-1].linear.x > 0.1 and world.last_status("faults") == ""
+
+
+def test_a_clock_jumping_forward_holds_on_stale_inputs_and_resumes_on_fresh_data(ros_context, executor):
+    world = World(ros_context, executor)
+    for _ in range(30):
+        world.tick(FREE)
+    assert world.twists[-1].linear.x == pytest.approx(0.2, abs=1e-6)
+    last_fresh_s, before = world.t_s, len(world.statuses)
+    world.tick(dt_s=5.0, ranges=None, odom=False, fix=False)  # only /clock (and the goal) jump 5 s ahead
+    world.tick(ranges=None, odom=False, fix=False)
+    after_jump = [(twist, status) for twist, status in zip(world.twists[before:], world.statuses[before:])
+                  if seconds_of(status.header.stamp) > last_fresh_s + 4.0]
+    assert after_jump
+    for twist, status in after_jump:  # the first step after the jump already holds
+        faults = {kv.key: kv.value for kv in status.status[0].values}["faults"]
+        assert twist.linear.x == 0.0 and twist.angular.z == 0.0
+        assert all(f"{name} stale: 5." in faults for name in ("scan", "pose", "odom"))
+    assert world.last_status("mode") == "hold" and world.last_status("clock_jumps") == "0"
+    assert world.statuses[-1].status[0].level == DiagnosticStatus.WARN
+    for _ in range(5):
+        world.tick(FREE)
+    assert world.last_status("faults") == "" and world.last_status("mode") == "goal"
+    assert world.twists[-1].linear.x == pytest.approx(0.2, abs=1e-6)
 
 
 @pytest.mark.parametrize("kwargs, source", [

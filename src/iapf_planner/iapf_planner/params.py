@@ -82,7 +82,7 @@ PLANNER_PARAMETERS = [
                   "difference (1 = no smoothing).", min_value=0.01, max_value=1.0),
     ParameterSpec("tracker_max_extent_m", 1.2, "Tracker: clusters wider than this are walls, kept static.",
                   min_value=0.05, max_value=20.0),
-    ParameterSpec("tag_radius_m", 0.5, "Points within this distance of the UWB Tag1 take the tag's velocity.",
+    ParameterSpec("tag_radius_m", 0.5, "Points within this distance of the UWB Tag1 take the tag's velocity and acceleration.",
                   min_value=0.01, max_value=5.0),
     ParameterSpec("laser_x_m", 0.0, "Laser mount in base_link: x (the lidar_sim mount_x_m).",
                   min_value=-5.0, max_value=5.0),
@@ -99,8 +99,11 @@ PLANNER_PARAMETERS = [
     ParameterSpec("odom_heading_drift_radps", 0.005, "Pose fusion: rate at which the odometry heading may drift "
                   "(yaw-rate bias, slip in turns); process noise of the map->odom rotation.",
                   min_value=1e-5, max_value=1.0),
-    ParameterSpec("motion_smoothing_s", 0.3, "Time constant smoothing the goal's and Tag1's velocity and "
-                  "acceleration estimates and the robot's acceleration.", min_value=0.0, max_value=10.0),
+    ParameterSpec("motion_smoothing_s", 0.3, "Time constant smoothing the goal's velocity and acceleration "
+                  "estimates and the robot's acceleration.", min_value=0.0, max_value=10.0),
+    ParameterSpec("tag1_motion_smoothing_s", 1.0, "Time constant smoothing Tag1's velocity and acceleration "
+                  "estimates: its UWB fixes (about 0.1 m noise) differentiated twice need more smoothing than the "
+                  "goal.", min_value=0.0, max_value=10.0),
     ParameterSpec("scan_max_invalid_ratio", 0.5, "Safety: a scan with more than this fraction of NaN beams "
                   "(REP-117: invalid measurement) is rejected and holds the robot until a valid scan.",
                   min_value=0.0, max_value=1.0),
@@ -239,6 +242,7 @@ class PlannerParams:
     odom_drift_mps: float
     odom_heading_drift_radps: float
     motion_smoothing_s: float
+    tag1_motion_smoothing_s: float
     scan_max_invalid_ratio: float
     collision_monitor_enabled: bool
     stop_zone_margin_m: float

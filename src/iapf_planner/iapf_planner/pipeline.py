@@ -3,13 +3,13 @@
 Section 6.1's data flow: wheel odometry and the UWB Tag0 fix give the robot pose (fused,
 :mod:`iapf_planner.pose_estimation`); the lidar scan becomes map-frame obstacle points
 (:func:`iapf_planner.scan.scan_to_points`) whose motion the tracker estimates, the UWB Tag1 (pedestrian) giving
-its points the tag's velocity; goal and Tag1 velocity/acceleration come from their successive positions; the
-planner (:class:`iapf_planner.planner.Planner`) turns this into a twist. The safety layer (not in the paper,
-see the package README "Safety layer") wraps it: watchdogs stop the robot at once when a sensor goes stale or
-sends unusable data, the collision monitor (:mod:`iapf_planner.collision_monitor`) limits the twist from the
-raw scan, and the progress checker (:mod:`iapf_planner.progress`) runs bounded recoveries and fails a goal
-that cannot be reached, as does a goal inside an obstacle. The ROS node only converts messages into these
-calls, so a headless run and the node compute the same thing from the same readings.
+its points the tag's velocity and acceleration; goal and Tag1 velocity/acceleration come from their successive
+positions; the planner (:class:`iapf_planner.planner.Planner`) turns this into a twist. The safety layer (not in
+the paper, see the package README "Safety layer") wraps it: watchdogs stop the robot at once when a sensor goes
+stale or sends unusable data, the collision monitor (:mod:`iapf_planner.collision_monitor`) limits the twist from
+the raw scan, and the progress checker (:mod:`iapf_planner.progress`) runs bounded recoveries and fails a goal
+that cannot be reached, as does a goal inside an obstacle. The ROS node only converts messages into these calls,
+so a headless run and the node compute the same thing from the same readings.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ from iapf_planner.planner import Planner, PlannerInput, PlannerOutput
 from iapf_planner.pose_estimation import PoseEstimator
 from iapf_planner.progress import ProgressChecker, RecoverySupervisor
 from iapf_planner.scan import scan_to_points
-from iapf_planner.tracking import ObstacleTracker, assign_tag_velocity
+from iapf_planner.tracking import ObstacleTracker, assign_tag_motion
 
 
 @dataclass
@@ -182,7 +182,7 @@ class NavigationPipeline:
         self.tracker = ObstacleTracker(p.tracker_cluster_distance_m, p.tracker_gate_m, p.tracker_smoothing,
                                        p.tracker_max_extent_m)
         self.goal = PointMotion(p.motion_smoothing_s)
-        self.tag1 = PointMotion(p.motion_smoothing_s)
+        self.tag1 = PointMotion(p.tag1_motion_smoothing_s)
         self.recovery = RecoverySupervisor(ProgressChecker(p.required_movement_radius_m,
                                                            p.movement_time_allowance_s),
                                            p.max_recoveries, p.backoff_distance_m, p.backoff_speed_mps)
@@ -285,11 +285,11 @@ class NavigationPipeline:
             self.guidance.on_scan(laser_pose, scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad,
                                   scan.range_min_m, scan.range_max_m)
         tracked = self.tracker.update(scan.t_s, points)
-        velocity = tracked.velocity_xy
         if self.tag1.xy is not None:
-            velocity = assign_tag_velocity(points, velocity, self.tag1.xy, self.tag1.velocity_xy,
-                                           self.params.tag_radius_m)
-        self._points_xy, self._points_velocity_xy, self._points_accel_xy = points, velocity, tracked.accel_xy
+            tracked = assign_tag_motion(points, tracked, self.tag1.xy, self.tag1.velocity_xy, self.tag1.accel_xy,
+                                        self.params.tag_radius_m)
+        self._points_xy, self._points_velocity_xy, self._points_accel_xy = (points, tracked.velocity_xy,
+                                                                           tracked.accel_xy)
         return None
 
     # Checks -----------------------------------------------------------------------------------------------

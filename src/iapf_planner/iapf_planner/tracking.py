@@ -5,7 +5,8 @@ associated greedily, nearest first, with the previous scan's tracks within ``gat
 velocity and acceleration are exponentially smoothed finite differences of its centroid. Clusters wider than
 ``max_extent_m`` are walls or large static structures: their visible part, hence their centroid, shifts as
 the robot moves, so they are kept static. New and wide clusters have zero velocity and acceleration.
-:func:`assign_tag_velocity` overrides the estimate near a UWB tag carried by a pedestrian (Tag1, Section 6.3).
+:func:`assign_tag_motion` overrides the estimate (velocity and acceleration) near a UWB tag carried by a
+pedestrian (Tag1, Section 6.3).
 
 The clustering, the per-cluster centroids and extents and the association with its smoothing are loops
 compiled with numba (``@numba.njit(cache=True)``): a scan has one to a few hundred points, and at 200x real
@@ -198,10 +199,13 @@ class ObstacleTracker:
         return TrackedPoints(point_velocity, point_accel, point_cluster)
 
 
-def assign_tag_velocity(points_xy: np.ndarray, velocity_xy: np.ndarray, tag_xy: np.ndarray,
-                        tag_velocity_xy: np.ndarray, radius_m: float) -> np.ndarray:
-    """Copy of ``velocity_xy`` with the points within ``radius_m`` of the tag given the tag's velocity."""
-    result = np.array(velocity_xy, dtype=float, copy=True)
+def assign_tag_motion(points_xy: np.ndarray, tracked: TrackedPoints, tag_xy: np.ndarray, tag_velocity_xy: np.ndarray,
+                      tag_accel_xy: np.ndarray, radius_m: float) -> TrackedPoints:
+    """``tracked`` with the points within ``radius_m`` of the tag given the tag's velocity and acceleration
+    (the obstacle's ``V_obs`` and ``a_obs`` of Eqs 23-26); the other points and the clusters are unchanged."""
+    velocity = np.array(tracked.velocity_xy, dtype=float, copy=True)
+    accel = np.array(tracked.accel_xy, dtype=float, copy=True)
     near = np.hypot(*(np.asarray(points_xy, float) - np.asarray(tag_xy, float)[None, :]).T) <= radius_m
-    result[near] = np.asarray(tag_velocity_xy, float)
-    return result
+    velocity[near] = np.asarray(tag_velocity_xy, float)
+    accel[near] = np.asarray(tag_accel_xy, float)
+    return TrackedPoints(velocity, accel, tracked.cluster)

@@ -1,8 +1,11 @@
-"""ObstacleTracker: velocity of a moving cluster, static walls, association gating, tag velocity."""
+"""ObstacleTracker: velocity and acceleration of a moving cluster, static walls, association gating, tag motion."""
 import numpy as np
 import pytest
 
-from iapf_planner.tracking import ObstacleTracker, assign_tag_velocity, cluster_points
+from iapf_planner.params import default_params
+from iapf_planner.pipeline import NavigationPipeline, ScanReading
+from iapf_planner.planner import Planner
+from iapf_planner.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion, cluster_points
 
 SCAN_PERIOD_S = 1.0 / 6.0  # Delta-1A rate
 
@@ -55,10 +58,80 @@ def test_clusters_split_at_the_cluster_distance():
     assert labels[0] == labels[1] != labels[2]
 
 
-def test_tag_velocity_is_given_to_points_near_the_tag():
+def test_accelerating_cluster_acceleration_is_estimated():
+    rng = np.random.default_rng(11)
+    track = tracker()
+    start_xy, start_velocity, accel = np.array([-1.0, 1.0]), np.array([0.1, 0.0]), np.array([0.4, -0.2])
+    for k in range(25):  # 4 s; the last step moves 0.28 m, inside the 0.5 m gate
+        t_s = k * SCAN_PERIOD_S
+        person = pedestrian(start_xy + start_velocity * t_s + 0.5 * accel * t_s ** 2, rng)
+        result = track.update(t_s, np.vstack([person, wall()]))
+    assert np.linalg.norm(result.accel_xy[:8].mean(axis=0) - accel) < 0.15  # |accel| = 0.45 m/s^2
+    assert np.all(result.accel_xy[8:] == 0.0)
+
+
+def test_tag_velocity_and_acceleration_are_given_to_points_near_the_tag():
     points = np.array([[1.0, 1.0], [1.3, 1.0], [3.0, 1.0]])
-    result = assign_tag_velocity(points, np.zeros((3, 2)), np.array([1.1, 1.0]), np.array([0.3, 0.0]), 0.5)
-    np.testing.assert_allclose(result, [[0.3, 0.0], [0.3, 0.0], [0.0, 0.0]])
+    tracked = TrackedPoints(np.full((3, 2), 0.1), np.full((3, 2), -0.2), np.array([0, 0, 1]))
+    result = assign_tag_motion(points, tracked, np.array([1.1, 1.0]), np.array([0.3, 0.0]), np.array([0.0, 0.5]),
+                               0.5)
+    np.testing.assert_allclose(result.velocity_xy, [[0.3, 0.0], [0.3, 0.0], [0.1, 0.1]])
+    np.testing.assert_allclose(result.accel_xy, [[0.0, 0.5], [0.0, 0.5], [-0.2, -0.2]])
+    np.testing.assert_array_equal(result.cluster, [0, 0, 1])
+    np.testing.assert_allclose(tracked.accel_xy, -0.2)  # the input is not modified
+
+
+class RecordingPlanner(Planner):
+    """The pipeline's planner, keeping every PlannerInput it was given."""
+
+    def __init__(self, params):
+        super().__init__(params)
+        self.inputs = []
+
+    def step(self, inputs):
+        self.inputs.append(inputs)
+        return super().step(inputs)
+
+
+def disc_scan(t_s, center_xy, radius_m, angles_rad):
+    """Ranges from the origin (yaw 0) to a disc (inf where a beam misses it)."""
+    directions = np.column_stack([np.cos(angles_rad), np.sin(angles_rad)])
+    along = directions @ center_xy
+    miss_sq = float(center_xy @ center_xy) - along ** 2
+    with np.errstate(invalid="ignore"):
+        ranges = along - np.sqrt(radius_m ** 2 - miss_sq)
+    ranges[~(miss_sq <= radius_m ** 2) | (along <= 0.0)] = np.inf
+    return ScanReading(t_s, ranges, 0.0, float(angles_rad[1] - angles_rad[0]), 0.15, 5.0)
+
+
+def test_points_near_an_accelerating_tag_reach_the_planner_with_its_acceleration():
+    # The tracker's gate (1 cm) is shorter than the pedestrian's step, so the tracker never associates it
+    # (zero velocity and acceleration): the points' motion can only come from Tag1's fixes.
+    planners = []
+
+    def make_planner(params):
+        planners.append(RecordingPlanner(params))
+        return planners[-1]
+
+    pipeline = NavigationPipeline(default_params(tracker_gate_m=0.01, tag1_motion_smoothing_s=0.3), make_planner)
+    angles_rad = np.deg2rad(np.arange(0.0, 360.0, 0.5))
+    start_xy, start_velocity, accel = np.array([2.0, -1.5]), np.array([0.0, 0.1]), np.array([0.0, 0.4])
+    for k in range(31):
+        t_s = 0.1 * k
+        pedestrian_xy = start_xy + start_velocity * t_s + 0.5 * accel * t_s ** 2
+        pipeline.on_odometry(t_s, (0.0, 0.0), 0.0, 0.0)
+        pipeline.on_tag0_fix(t_s, (0.0, 0.0), np.eye(2) * 1e-4)
+        pipeline.on_goal(t_s, (-5.0, 0.0))
+        pipeline.on_tag1_fix(t_s, pedestrian_xy)
+        pipeline.on_scan(disc_scan(t_s, pedestrian_xy, 0.3, angles_rad))
+        result = pipeline.step(t_s)
+    assert result.faults == () and result.output is not None
+    inputs = planners[-1].inputs[-1]
+    near = np.hypot(*(inputs.obstacle_points_xy - pedestrian_xy).T) <= 0.3 + 1e-6
+    assert np.count_nonzero(near) >= 10 and len(near) == np.count_nonzero(near)
+    np.testing.assert_allclose(inputs.obstacle_accel_xy[near], accel[None, :].repeat(len(near), axis=0), atol=0.02)
+    np.testing.assert_array_equal(inputs.obstacle_velocity_xy[near],
+                                  pipeline.tag1.velocity_xy[None, :].repeat(len(near), axis=0))
 
 
 def brute_force_single_linkage(points, cluster_distance_m):
