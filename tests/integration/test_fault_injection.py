@@ -37,7 +37,8 @@ def stamp_s(message):
 
 
 class Recorder:
-    """``observe`` callback: per planner step (sim time) its twist, status, faults, and the true robot speed."""
+    """``observe`` callback: per planner step (sim time) its speed command, status, faults, the true robot speed
+    and the recoveries spent."""
 
     def __init__(self):
         self.steps = []
@@ -48,7 +49,7 @@ class Recorder:
         if result is None:
             return
         t_s = planner.last_step_t_s
-        entry = (t_s, result.cmd_v_mps, result.status, result.faults, sim.robot.state.v_mps)
+        entry = (t_s, result.cmd_v_mps, result.status, result.faults, sim.robot.state.v_mps, result.recoveries)
         if self.steps and t_s == self.steps[-1][0]:
             self.steps[-1] = entry  # a later step at the same sim time (a scan arrived): keep the newest
         elif not self.steps or t_s > self.steps[-1][0]:
@@ -128,25 +129,47 @@ def test_injected_uwb_outliers_still_reach_without_collision(tmp_path):
     print(f"uwb outliers: {len(outliers)} fixes moved by 1 m, min clearance {run.summary['min_clearance_m']} m")
 
 
-def test_nan_filled_scans_stop_the_robot_at_once_without_a_crash_then_it_reaches(tmp_path):
-    window_s = (5.0, 7.0)
-    nan_scans = []
+SCAN_FAULTS = {
+    # kind: (edit of the ranges, why the planner rejects the scan; None: a valid scan)
+    "nan": (lambda ranges: [math.nan] * len(ranges), "360 of 360 beams are NaN"),
+    "empty": (lambda ranges: [], "ranges must be a non-empty 1-D array"),
+    "wrong_size": (lambda ranges: list(ranges[:100]), "angle fields disagree with 100 ranges"),
+    "inf": (lambda ranges: [math.inf] * len(ranges), None),
+}
 
-    def fill_with_nan(message):
+
+@pytest.mark.parametrize("kind", list(SCAN_FAULTS))
+def test_bad_scans_stop_the_robot_at_once_or_read_as_open_space_without_a_crash_then_it_reaches(tmp_path, kind):
+    """Every scan stamped in [5 s, 7 s) edited. NaN-filled, empty and wrong-size (100 ranges under the angle
+    fields of 360) scans are rejected: zero twist from the first one, the reason in the faults, each counted.
+    An all +inf scan is valid (REP-117: no return within range_max): the planner drives on it as open space,
+    blind for those 2 s; here that stays clear of the column, which the next real scan shows again."""
+    window_s = (5.0, 7.0)
+    edit_ranges, reason = SCAN_FAULTS[kind]
+    edited = []
+
+    def edit(message):
         if window_s[0] <= stamp_s(message) < window_s[1]:
-            message.ranges = [math.nan] * len(message.ranges)
-            nan_scans.append(stamp_s(message))
+            message.ranges = edit_ranges(message.ranges)
+            edited.append(stamp_s(message))
         return message
 
     recorder = Recorder()
     run = run_in_process(write_scenario(tmp_path), drive="joint_commands", planner_overrides=SPEED,
-                         observe=recorder, tamper={"iapf_planner": {"/scan": fill_with_nan}}, wall_timeout_s=60)
+                         observe=recorder, tamper={"iapf_planner": {"/scan": edit}}, wall_timeout_s=60)
     assert_reached_without_collision(run)
-    first_nan_s, last_nan_s = min(nan_scans), max(nan_scans)
-    during = [s for s in recorder.steps if first_nan_s <= s[0] <= last_nan_s]
-    assert during and all(s[1] == 0.0 for s in during), "moved while the latest scan was NaN"
-    assert any("scan rejected" in f for s in during for f in s[3])
-    assert run.nodes["iapf_planner"].pipeline.rejections["scan"] == len(nan_scans)
+    assert len(edited) >= 10  # about 6 Hz over 2 s
+    during = [s for s in recorder.steps if min(edited) <= s[0] <= max(edited)]
+    rejections = run.nodes["iapf_planner"].pipeline.rejections.get("scan", 0)
+    if reason is None:
+        assert rejections == 0 and all(not s[3] for s in during)
+        assert any(s[1] > 0.0 for s in during), "the all +inf (no return) scans did not let the planner drive"
+    else:
+        assert during and all(s[1] == 0.0 for s in during), "moved while the latest scan was bad"
+        assert any(f"scan rejected: {reason}" in f for s in during for f in s[3]), during[0][3]
+        assert rejections == len(edited)
+    print(f"{kind} scans: {len(edited)} edited, {rejections} rejected, min clearance "
+          f"{run.summary['min_clearance_m']} m, reached at {run.summary['sim_time_s']} s")
 
 
 def test_a_goal_inside_an_obstacle_fails_and_the_robot_stops_without_collision(tmp_path):
@@ -163,4 +186,51 @@ def test_a_goal_inside_an_obstacle_fails_and_the_robot_stops_without_collision(t
     final_x = summary["final_pose"][0]
     assert final_x < 7.0 - 0.4 - 0.5, summary  # the body stayed outside the block
     print(f"goal in obstacle: failed at {failed[0][0]:.2f} s, stopped at x = {final_x} m, "
+          f"min clearance {summary['min_clearance_m']} m")
+
+
+def test_a_walled_off_goal_goes_stuck_then_bounded_recoveries_then_fails_with_zero_twist(tmp_path):
+    """A dead-end corridor 2.4 m wide, closed behind the start, whose end wall at x = 8 walls off the goal
+    (9, 2) in a box of its own: unreachable, yet 1 m from any surface (not inside an obstacle). With a 4 s
+    movement allowance and 2 recoveries: "stuck" once the robot has not moved 0.5 m for 4 s, a back-off
+    (-backoff_speed_mps) per recovery, the count never above 2, then "failed: no progress" and a zero twist
+    on /cmd_vel to the end of the episode (a timeout: sim_world does not know the planner gave up), at rest,
+    without a collision."""
+    corridor = {"type": "wall", "points": [[0.0, 0.8], [8.0, 0.8], [8.0, 3.2], [0.0, 3.2], [0.0, 0.8]]}
+    goal_box = {"type": "wall", "points": [[8.0, 0.8], [10.0, 0.8], [10.0, 3.2], [8.0, 3.2]]}
+    progress = {"movement_time_allowance_s": 4.0, "max_recoveries": 2}
+    recorder = Recorder()
+    commands = []  # every twist sim_world received on /cmd_vel, in order
+
+    def record_command(message):
+        commands.append((message.linear.x, message.angular.z))
+        return message
+
+    run = run_in_process(write_scenario(tmp_path, obstacles=(corridor, goal_box), timeout_s=60.0), drive="cmd_vel",
+                         planner_overrides={**SPEED, **progress}, observe=recorder,
+                         tamper={"sim_world": {"/cmd_vel": record_command}}, wall_timeout_s=60)
+    summary = run.summary
+    assert summary is not None and summary["outcome"] == "timeout", summary
+    assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
+    assert summary["final_pose"][0] < 8.0 - 0.5, summary
+    statuses = [s[2] for s in recorder.steps]
+    assert not any(status.startswith("failed: goal inside") for status in statuses)
+    failed = [s for s in recorder.steps if s[2].startswith("failed: no progress")]
+    assert failed and recorder.steps[-1] == failed[-1] and recorder.steps.index(failed[0]) + len(failed) == len(
+        recorder.steps), "the failure did not hold to the end"
+    assert failed[0][2] == "failed: no progress of 0.5 m in 4.0 s after 2 recoveries"
+    before = recorder.steps[:recorder.steps.index(failed[0])]
+    first_stuck_s = min(s[0] for s in before if s[2] == "stuck")
+    assert first_stuck_s > 4.0
+    assert [s[5] for s in before] == sorted(s[5] for s in before) and max(s[5] for s in recorder.steps) == 2
+    # each recovery starts at a stuck step and the ones with a clear rear back off at backoff_speed_mps
+    assert all(s[2] == "stuck" for previous, s in zip(before, before[1:]) if s[5] > previous[5])
+    assert any(s[2] == "stuck" and s[1] == pytest.approx(-0.1) for s in before)
+    # every planner step publishes its twist: the last ones sim_world received (all but the failure's first
+    # second, a margin for twists still in flight at the end) are the failed steps' zero twists
+    after = commands[-(len(failed) - 10):]
+    assert len(failed) > 100 and all(c == (0.0, 0.0) for c in after)
+    assert all(abs(s[4]) < 1e-3 for s in failed if s[0] > failed[0][0] + 1.0)
+    print(f"walled-off goal: first stuck at {first_stuck_s:.1f} s, failed at {failed[0][0]:.1f} s, "
+          f"{len(after)} zero twists after, final pose {summary['final_pose']}, "
           f"min clearance {summary['min_clearance_m']} m")

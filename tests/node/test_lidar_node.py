@@ -156,3 +156,38 @@ def test_parameters_are_fixed_after_start(ros_context, scenario_file):
     assert lidar.get_parameter("rate_hz").value == 6.0
     assert "REP-117" in lidar.describe_parameter("range_max_m").description
     lidar.destroy_node()
+
+
+@pytest.mark.parametrize("bad_field", ["pose", "twist"])
+def test_a_non_finite_ground_truth_gives_no_scan_then_scanning_resumes_on_a_valid_one(ros_context, executor,
+                                                                                      scenario_file, bad_field):
+    """Ground truth with NaN in its pose (or its twist, which the lidar extrapolates by): no scan and no crash
+    of the timer; the first valid ground truth brings the scans back, with the wall 2 m ahead."""
+    lidar = make_lidar(ros_context, scenario=scenario_file, range_noise_fraction=0.0)
+    probe = Node("lidar_probe_nan", context=ros_context)
+    scans = []
+    probe.create_subscription(LaserScan, "/scan", scans.append, 10)
+    clock_pub = probe.create_publisher(Clock, "/clock", 10)
+    truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
+    executor.add_node(lidar)
+    executor.add_node(probe)
+    valid_from_s = 2.0
+    for step in range(40):  # 1 s .. 2.95 s of sim time: 1 s of bad ground truth (6 lidar ticks), then 1 s valid
+        t_s = round(1.0 + 0.05 * step, 9)
+        truth = ground_truth(t_s, 3.0, 12.0, 0.0)
+        if t_s < valid_from_s:
+            if bad_field == "pose":
+                truth.pose.pose.position.x = math.nan
+            else:
+                truth.twist.twist.linear.x = math.nan
+        truth_pub.publish(truth)
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = time_msg(t_s)
+        clock_pub.publish(clock)
+        for _ in range(5):
+            executor.spin_once(timeout_sec=0.02)
+    stamps_s = [s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in scans]
+    assert len(scans) >= 3, stamps_s  # about 6 ticks in the valid second
+    assert min(stamps_s) >= valid_from_s - 1e-9, stamps_s
+    forward = int(round((0.0 - scans[-1].angle_min) / scans[-1].angle_increment))
+    assert all(s.ranges[forward] == pytest.approx(2.0, abs=1e-3) for s in scans)

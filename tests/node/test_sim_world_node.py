@@ -220,7 +220,7 @@ def test_lockstep_holds_the_clock_for_a_lagging_sensor_then_stops_waiting_for_a_
     from sensor_msgs.msg import LaserScan
 
     h = Harness(ros_context, executor, scenario_file, lockstep=True, lockstep_sensor_topics=["/scan"],
-                lockstep_sensor_max_age_s=0.2, lockstep_timeout_s=1.0)
+                lockstep_sensor_max_age_s=0.2, lockstep_timeout_s=2.0)
     status, scans = h.probe.create_publisher(DiagnosticArray, "/iapf/status", 10), h.probe.create_publisher(
         LaserScan, "/scan", 10)
 
@@ -230,29 +230,95 @@ def test_lockstep_holds_the_clock_for_a_lagging_sensor_then_stops_waiting_for_a_
 
     h.probe.create_subscription(Clock, "/clock", answer_the_tick, 10)
 
-    def scan_at(t_s):
-        message = LaserScan()
-        message.header.stamp = stamp(t_s)
-        scans.publish(message)
-
-    def spin_for(wall_s, scanning):
+    def spin(scanning, until=lambda: False, wall_s=20.0):
         deadline = time.monotonic() + wall_s
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not until():
             if scanning:
-                scan_at(h.sim.t_s)
+                message = LaserScan()
+                message.header.stamp = stamp(h.sim.t_s)
+                scans.publish(message)
             h.executor.spin_once(timeout_sec=0.005)
 
     assert h.spin_until(lambda: "/scan" in h.sim._sensor_subscriptions and h.sim._planner_t_s > 0.0)
-    spin_for(0.5, scanning=True)
+    spin(scanning=True, until=lambda: "/scan" in h.sim._sensor_stamps_s)  # matched: samples arrive
+    first_scan_s = h.sim._sensor_stamps_s["/scan"]
+    spin(scanning=True, until=lambda: h.sim.t_s > first_scan_s + 2.0)
     last_scan_s = h.sim.t_s
-    assert last_scan_s > 1.0  # scanning at every step: the lockstep runs far faster than real time
-    spin_for(0.6, scanning=False)
+    spin(scanning=False, wall_s=0.5)  # well inside the 2 s wall timeout
     assert last_scan_s <= h.sim.t_s <= last_scan_s + 0.2 + 0.05 + 1e-9  # held for the missing sample
     assert h.sim.lagging_sensors() == ["/scan"]
-    spin_for(1.0, scanning=False)
-    assert h.sim.t_s > last_scan_s + 1.0  # timed out: no longer waiting for the silent sensor
-    assert h.sim.lagging_sensors() == []
-    spin_for(0.3, scanning=True)
+    spin(scanning=False, until=lambda: h.sim.t_s > last_scan_s + 1.0)  # the timeout lets the clock go on
+    assert h.sim.t_s > last_scan_s + 1.0 and h.sim.lagging_sensors() == []
     resumed_s = h.sim.t_s
-    spin_for(0.5, scanning=False)
-    assert h.sim.t_s <= resumed_s + 0.2 + 0.05 + 1e-9  # publishing again: waited for again
+    spin(scanning=True, until=lambda: h.sim.t_s > resumed_s + 0.5)
+    scanned_s = h.sim.t_s
+    spin(scanning=False, wall_s=0.5)
+    assert h.sim.t_s <= scanned_s + 0.2 + 0.05 + 1e-9  # publishing again: waited for again
+
+
+def test_each_new_contact_publishes_one_collision_event_and_the_episode_goes_on(ros_context, executor, tmp_path):
+    """stop_on_collision false: driving straight through the disc at x = 6 (radius 0.5) and a second one at
+    x = 8.5 (radius 0.3) gives one sim_world/collision event per contact, at the step the 0.5 m body first
+    touches it (x = 5.0, then x = 7.7), not one per colliding step; the run goes on to the goal."""
+    path = tmp_path / "two_discs.yaml"
+    path.write_text(SCENARIO.replace("  goal:", "    - {type: circle, center: [8.5, 2.0], radius_m: 0.3}\n  goal:"))
+    h = Harness(ros_context, executor, str(path), stop_on_collision=False)
+    twist = Twist()
+    twist.linear.x = 0.5
+    assert h.spin_until(lambda: (h.cmd.publish(twist), h.sim.outcome is not None)[1])
+    episode = lambda: [s for e in h.events for s in e.status if s.name == "sim_world/episode"]  # noqa: E731
+    assert h.spin_until(episode)
+    # the robot went on through both discs: 2.0 m + 1.6 m of contact at no more than 0.025 m per step
+    assert h.sim.outcome == "goal_reached" and h.sim.summary["collision_steps"] >= 144 - 2
+    contacts = [(e, s) for e in h.events for s in e.status if s.name == "sim_world/collision"]
+    assert len(contacts) == 2
+    for (event, status), contact_x_m in zip(contacts, (5.0, 7.7)):
+        assert status.level == DiagnosticStatus.ERROR and status.hardware_id == "sim_world"
+        values = {kv.key: json.loads(kv.value) for kv in status.values}
+        assert set(values) == {"sim_time_s", "pose", "clearance_m"}
+        assert values["sim_time_s"] == pytest.approx(event.header.stamp.sec + event.header.stamp.nanosec * 1e-9)
+        x_m, y_m, yaw_rad = values["pose"]
+        assert x_m == pytest.approx(contact_x_m, abs=0.03) and (y_m, yaw_rad) == (pytest.approx(2.0), 0.0)
+        # the first colliding step: the body overlaps by less than one step of travel (0.5 m/s * 0.05 s)
+        assert -0.5 * 0.05 - 1e-9 <= values["clearance_m"] < 0.0
+        assert h.sim.world.clearance(np.array([x_m, y_m]), values["sim_time_s"], 0.5) == pytest.approx(
+            values["clearance_m"])
+
+
+def test_a_non_finite_cmd_vel_is_ignored(ros_context, executor, scenario_file):
+    """NaN (or inf) twists do not move the robot and the world keeps stepping; a valid twist then drives it."""
+    h = Harness(ros_context, executor, scenario_file)
+    bad = Twist()
+    bad.linear.x, bad.angular.z = math.nan, math.inf
+    assert h.spin_until(lambda: (h.cmd.publish(bad), h.sim.t_s >= 2.0)[1])
+    assert (h.sim.robot.state.x_m, h.sim.robot.state.y_m) == (1.0, 2.0) and h.sim.robot.state.v_mps == 0.0
+    assert h.sim.outcome is None
+    good = Twist()
+    good.linear.x = 0.4
+    resumed_s = h.sim.t_s
+    assert h.spin_until(lambda: (h.cmd.publish(good), h.sim.t_s >= resumed_s + 1.0)[1])
+    assert h.sim.robot.state.v_mps == pytest.approx(0.4) and h.sim.robot.state.x_m > 1.2
+
+
+def test_joint_commands_without_the_drive_wheels_are_ignored_with_a_warning(ros_context, executor, scenario_file,
+                                                                           capfd):
+    """A /joint_commands JointState lacking the drive wheel joints is dropped with a warning: the robot stays
+    and the world keeps stepping; a full command then drives it."""
+    h = Harness(ros_context, executor, scenario_file, drive="joint_commands")
+    others = [n for n in JOINT_NAMES if n not in (LEFT_DRIVE_WHEEL, RIGHT_DRIVE_WHEEL)]
+    partial = JointState(name=others, position=[0.0] * len(others), velocity=[5.0] * len(others))
+    assert h.spin_until(lambda: (h.joints.publish(partial), h.sim.t_s >= 1.0)[1])
+    assert (h.sim.robot.state.x_m, h.sim.robot.state.y_m) == (1.0, 2.0) and h.sim.robot.state.v_mps == 0.0
+    assert "ignoring /joint_commands: JointState lacks the drive wheel joints" in capfd.readouterr().err
+    full = JointState(name=list(JOINT_NAMES), position=[0.0] * len(JOINT_NAMES), velocity=[0.0] * len(JOINT_NAMES))
+    for name in (LEFT_DRIVE_WHEEL, RIGHT_DRIVE_WHEEL):
+        full.velocity[JOINT_NAMES.index(name)] = 0.4 / h.sim._tricycle.wheel_radius_m
+    resumed_s = h.sim.t_s
+
+    def drive():
+        full.header.stamp = stamp(h.sim.t_s)
+        h.joints.publish(full)
+        return h.sim.t_s >= resumed_s + 1.0
+
+    assert h.spin_until(drive)
+    assert h.sim.robot.state.v_mps == pytest.approx(0.4, abs=1e-6) and h.sim.robot.state.x_m > 1.2

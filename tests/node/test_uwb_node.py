@@ -137,3 +137,48 @@ def test_bad_parameters_refuse_construction(ros_context, scenario_file):
         make_uwb(ros_context, scenario=scenario_file, anchor_x_m=[0.0, 5.0, 10.0], anchor_y_m=[0.0, 0.0, 0.0])
     with pytest.raises(ParameterError, match="pedestrian_name: no moving obstacle named 'bob'"):
         make_uwb(ros_context, scenario=scenario_file, pedestrian_name="bob")
+
+
+@pytest.mark.parametrize("bad_field", ["pose", "twist"])
+def test_a_non_finite_ground_truth_gives_no_tag0_fix_then_fixes_resume_on_a_valid_one(ros_context, executor,
+                                                                                      scenario_file, bad_field):
+    """Ground truth with NaN in its pose (or twist): no Tag0 ranges or fix and no crash of the timer, while Tag1
+    (the scripted pedestrian) keeps its fixes; the first valid ground truth brings Tag0's fixes back."""
+    uwb = make_uwb(ros_context, scenario=scenario_file, dropout_probability=0.0, seed=2)
+    probe = Node("uwb_probe_nan", context=ros_context)
+    received = {topic: [] for topic in ("/uwb/tag0/ranges", "/uwb/tag0/pose", "/uwb/tag1/pose")}
+    probe.create_subscription(Range, "/uwb/tag0/ranges", received["/uwb/tag0/ranges"].append, 100)
+    for topic in ("/uwb/tag0/pose", "/uwb/tag1/pose"):
+        probe.create_subscription(PoseWithCovarianceStamped, topic, received[topic].append, 100)
+    clock_pub = probe.create_publisher(Clock, "/clock", 10)
+    truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
+    executor.add_node(uwb)
+    executor.add_node(probe)
+    valid_from_s = 2.0
+    for step in range(40):  # 1 s .. 2.95 s: 1 s of bad ground truth (10 UWB ticks), then 1 s valid
+        t_s = round(1.0 + 0.05 * step, 9)
+        truth = Odometry()
+        set_time(truth.header.stamp, t_s)
+        truth.header.frame_id = "map"
+        truth.pose.pose.position.x, truth.pose.pose.position.y = ROBOT_XY
+        truth.pose.pose.orientation.w = 1.0
+        if t_s < valid_from_s:
+            if bad_field == "pose":
+                truth.pose.pose.position.y = math.nan
+            else:
+                truth.twist.twist.angular.z = math.nan
+        truth_pub.publish(truth)
+        clock = Clock()
+        set_time(clock.clock, t_s)
+        clock_pub.publish(clock)
+        spin_deadline = time.monotonic() + 0.05
+        while time.monotonic() < spin_deadline:
+            executor.spin_once(timeout_sec=0.005)
+    tag0, tag1 = received["/uwb/tag0/pose"], received["/uwb/tag1/pose"]
+    tag1_during_bad = [p for p in tag1 if stamp_s(p.header) < valid_from_s - 1e-9]
+    assert len(tag1_during_bad) >= 5  # the node kept ticking through the bad ground truth
+    assert all(stamp_s(r.header) >= valid_from_s - 1e-9 for r in received["/uwb/tag0/ranges"])
+    assert len(tag0) >= 5 and all(stamp_s(p.header) >= valid_from_s - 1e-9 for p in tag0)
+    for pose in tag0:
+        position = np.array([pose.pose.pose.position.x, pose.pose.pose.position.y])
+        assert np.linalg.norm(position - ROBOT_XY) < 0.3

@@ -3,7 +3,9 @@
 Publishes ``/clock``, ``/sim/ground_truth`` (nav_msgs/Odometry, map -> base_link; for sensors, recorder and
 evaluation only, never the planner), ``/odom`` (wheel odometry with drift, odom -> base_link), ``/goal_pose``,
 ``/sim/world_markers`` and ``/map`` (the site map, nav_msgs/OccupancyGrid; both transient local), ``/sim/obstacles``
-and ``/sim/events``. Moves the robot from the
+and ``/sim/events`` (diagnostic_msgs/DiagnosticArray: ``sim_world/collision`` at each new contact, i.e. the step
+the body clearance goes below 0, also with ``stop_on_collision:=false``; ``sim_world/episode`` at the end, with
+the summary). Moves the robot from the
 kinematics node's ``/joint_commands`` (wheel odometry of the drive wheels; ``/legs/body_twist`` when the
 wheels are locked in foot mode) or, with ``drive:=cmd_vel``, straight from ``/cmd_vel``.
 
@@ -116,6 +118,7 @@ class SimWorldNode(Node):
         self._path_length_m = 0.0
         self._min_clearance_m = math.inf
         self._collision_steps = 0
+        self._in_contact = False
         self._tricycle = load_robot_geometry().tricycle if values["drive"] == "joint_commands" else None
         self._goal_every = max(1, int(round(1.0 / (values["goal_publish_rate_hz"] * values["step_s"]))))
         self._obstacles_every = max(1, int(round(1.0 / (values["obstacles_publish_rate_hz"] * values["step_s"]))))
@@ -312,11 +315,15 @@ class SimWorldNode(Node):
                                              self.scenario.goal_tolerance_m, self.values["stop_on_collision"])
         self._min_clearance_m = min(self._min_clearance_m, clearance)
         self._collision_steps += int(clearance < 0.0)
+        new_contact = clearance < 0.0 and not self._in_contact
+        self._in_contact = clearance < 0.0
         if outcome is None and self.t_s >= self.scenario.timeout_s - 1e-9:
             outcome = "timeout"
         self._publish_step()
         if outcome is not None:
             self._end_episode(outcome)
+        if new_contact:  # after the episode event when the contact ends the episode: that event stays first
+            self._publish_collision(clearance)
 
     def _publish_step(self) -> None:
         t_s, state = self.t_s, self.robot.state
@@ -378,6 +385,21 @@ class SimWorldNode(Node):
             self._disc_marker(t_s, "moving", index, *positions[index], obstacle.radius_m)
             for index, obstacle in enumerate(self.world.moving_obstacles)])
 
+    def _publish_events(self, status: DiagnosticStatus) -> None:
+        events = DiagnosticArray(status=[status])
+        events.header.stamp = stamp(self.t_s)
+        self.events_pub.publish(events)
+
+    def _publish_collision(self, clearance_m: float) -> None:
+        """A ``sim_world/collision`` event: sim time, robot pose ``[x, y, yaw]`` and the (negative) clearance."""
+        pose = [float(v) for v in self.robot.state.pose]
+        values = {"sim_time_s": round(self.t_s, 6), "pose": pose, "clearance_m": float(clearance_m)}
+        self._publish_events(DiagnosticStatus(
+            name="sim_world/collision", level=DiagnosticStatus.ERROR, hardware_id="sim_world",
+            message=f"collision at ({pose[0]:.3f}, {pose[1]:.3f}), clearance {clearance_m:.3f} m",
+            values=[KeyValue(key=k, value=json.dumps(v)) for k, v in values.items()]))
+        self.get_logger().warn(f"collision at t={self.t_s:.2f} s: {json.dumps(values)}")
+
     def _end_episode(self, outcome: str) -> None:
         final_pose = self.robot.state.pose
         self.outcome = outcome
@@ -389,9 +411,7 @@ class SimWorldNode(Node):
         status = DiagnosticStatus(name="sim_world/episode", message=outcome, hardware_id="sim_world",
                                   level=DiagnosticStatus.OK if outcome == "goal_reached" else DiagnosticStatus.ERROR,
                                   values=[KeyValue(key=k, value=json.dumps(v)) for k, v in self.summary.items()])
-        events = DiagnosticArray(status=[status])
-        events.header.stamp = stamp(self.t_s)
-        self.events_pub.publish(events)
+        self._publish_events(status)
         self.get_logger().info(f"episode ended: {json.dumps(self.summary)}")
         if self.values["summary_path"]:
             Path(self.values["summary_path"]).write_text(json.dumps(self.summary, indent=2))

@@ -1,7 +1,8 @@
 """ROS side shared by the sensor nodes: the scenario parameter and the latest ``/sim/ground_truth``.
 
 Sensor simulators may read ground truth (the planner never does). The pose at a sample time comes from the
-latest ground truth extrapolated by its twist (:func:`uwb_lidar_sim.world_inputs.extrapolate_pose`).
+latest ground truth extrapolated by its twist (:func:`uwb_lidar_sim.world_inputs.extrapolate_pose`). A ground
+truth with a non-finite pose or twist gives no pose until a finite one arrives (the sensor then skips its sample).
 """
 from __future__ import annotations
 
@@ -38,6 +39,8 @@ class GroundTruthCache:
         self._pose = np.zeros(3)
         self._body_velocity_mps = np.zeros(2)
         self._yaw_rate_radps = 0.0
+        self._finite = True
+        self._logger = node.get_logger()
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(Odometry, GROUND_TRUTH_TOPIC, self._on_ground_truth, qos)
 
@@ -48,11 +51,16 @@ class GroundTruthCache:
         self._body_velocity_mps = np.array([twist.linear.x, twist.linear.y])
         self._yaw_rate_radps = twist.angular.z
         self._stamp_s = Time.from_msg(message.header.stamp).nanoseconds * 1e-9
+        self._finite = bool(np.isfinite(self._pose).all() and np.isfinite(self._body_velocity_mps).all()
+                            and np.isfinite(self._yaw_rate_radps))
+        if not self._finite:
+            self._logger.warn(f"non-finite {GROUND_TRUTH_TOPIC} (pose {self._pose.tolist()}, twist "
+                              f"{self._body_velocity_mps.tolist()}, {self._yaw_rate_radps}): no samples until a "
+                              "finite one", throttle_duration_sec=5.0)
 
     def pose_at(self, t_s: float) -> Optional[np.ndarray]:
-        """Robot pose ``(x_m, y_m, yaw_rad)`` at ``t_s``; None without ground truth or when it is too old."""
-        if self._stamp_s is None or abs(t_s - self._stamp_s) > self.max_age_s:
-            return None
-        if not np.all(np.isfinite(self._pose)):
+        """Robot pose ``(x_m, y_m, yaw_rad)`` at ``t_s``; None without ground truth, or when it is too old or
+        not finite."""
+        if self._stamp_s is None or not self._finite or abs(t_s - self._stamp_s) > self.max_age_s:
             return None
         return extrapolate_pose(self._pose, self._body_velocity_mps, self._yaw_rate_radps, t_s - self._stamp_s)
