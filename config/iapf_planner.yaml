@@ -96,10 +96,8 @@ iapf_planner:
     # in heading (process noise). [min 0.0001, max 1.0] and [min 1e-05, max 1.0]
     odom_drift_mps: 0.02
     odom_heading_drift_radps: 0.005
-    # Time constant smoothing the goal's velocity and acceleration estimates. [min 0.0, max 10.0]
+    # Time constant smoothing goal/Tag1 velocity and acceleration estimates. [min 0.0, max 10.0]
     motion_smoothing_s: 0.3
-    # The same for Tag1 (pedestrian UWB fixes, ~0.1 m noise, differentiated twice). [min 0.0, max 10.0]
-    tag1_motion_smoothing_s: 1.0
     # Safety layer (src/iapf_planner/README.md "Safety layer"). A scan with more than this fraction of NaN beams
     # is rejected and holds the robot. [min 0.0, max 1.0]
     scan_max_invalid_ratio: 0.5
@@ -121,6 +119,10 @@ iapf_planner:
     required_movement_radius_m: 0.5
     # [min 0.5, max 600.0]
     movement_time_allowance_s: 30.0
+    # Unreachable goal: no approach of required_approach_m to a static goal within approach_time_allowance_s.
+    # [min 0.01, max 10.0] and [min 1.0, max 3600.0]
+    required_approach_m: 0.5
+    approach_time_allowance_s: 150.0
     # Recoveries (back off, planner reset) before the goal fails and the robot stops. [min 0, max 100]
     max_recoveries: 3
     # Back-off distance when the rear is clear (0 = planner reset only). [min 0.0, max 2.0]

@@ -234,3 +234,29 @@ def test_a_walled_off_goal_goes_stuck_then_bounded_recoveries_then_fails_with_ze
     print(f"walled-off goal: first stuck at {first_stuck_s:.1f} s, failed at {failed[0][0]:.1f} s, "
           f"{len(after)} zero twists after, final pose {summary['final_pose']}, "
           f"min clearance {summary['min_clearance_m']} m")
+
+
+def test_a_goal_walled_in_in_open_space_fails_as_unreachable_though_the_robot_keeps_moving(tmp_path):
+    """A closed box around the goal (9, 2), 1 m from it, with open space all round: the potential field drives
+    the robot around the box, so it keeps moving and the movement check never fires; the approach check fails
+    the goal as unreachable once the robot has come no closer for approach_time_allowance_s (20 s here), and
+    the robot then stands, without a collision."""
+    box = {"type": "wall", "points": [[8.0, 1.0], [10.0, 1.0], [10.0, 3.0], [8.0, 3.0], [8.0, 1.0]]}
+    approach = {"approach_time_allowance_s": 20.0}
+    recorder = Recorder()
+    run = run_in_process(write_scenario(tmp_path, obstacles=(box,), timeout_s=90.0), drive="cmd_vel",
+                         planner_overrides={**SPEED, **approach}, observe=recorder, wall_timeout_s=90)
+    summary = run.summary
+    assert summary is not None and summary["outcome"] == "timeout", summary
+    assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
+    failed = [s for s in recorder.steps if s[2].startswith("failed: goal unreachable")]
+    assert failed and recorder.steps[-1] == failed[-1], [s[2] for s in recorder.steps[-3:]]
+    assert failed[0][2] == "failed: goal unreachable (no approach of 0.5 m in 20.0 s)"
+    assert all(s[1] == 0.0 for s in failed)
+    assert all(abs(s[4]) < 1e-3 for s in failed if s[0] > failed[0][0] + 1.0)  # at rest after the failure
+    before = recorder.steps[:recorder.steps.index(failed[0])]
+    assert not any(s[2].startswith("failed") for s in before)
+    window = [abs(s[4]) for s in before if s[0] > failed[0][0] - 20.0]  # true speeds over the allowance
+    assert np.mean(window) > 0.1, np.mean(window)  # > 2 m driven in it: moving, so only the approach check fails
+    print(f"walled-in goal: failed at {failed[0][0]:.1f} s after {summary['path_length_m']} m, "
+          f"recoveries {failed[0][5]}, min clearance {summary['min_clearance_m']} m")

@@ -19,8 +19,9 @@ shortest path length over the robot's top speed (:func:`sim_world.metrics.barn_s
 over the shortest path length (``path_ratio``), the path length over the optimistic-exploration reference
 (``explore_ratio``: :func:`sim_world.metrics.optimistic_exploration_length_m`, an ideal robot with a
 noise-free lidar of the lidar node's range that assumes unseen space free and replans, as the guidance does
-without a map), the final true distance to the goal (``final_goal_m``)
-and whether the planner believed it had reached the goal at the end (``believed_reached``: its fused
+without a map), the final true distance to the goal (``final_goal_m``), the longest time without a 0.5 m
+approach to the goal (``no_approach_s``, :func:`longest_no_approach_s`: what the planner's unreachable-goal
+allowance must exceed) and whether the planner believed it had reached the goal at the end (``believed_reached``: its fused
 UWB/odometry estimate within its tolerance), and for the guided runs the guidance's share of the control
 period (grid updates + replanning, wall time per step over 0.1 s) and its replan count. The speed section
 times one planner step at 360 and 1440 obstacle points, the batch throughput with 1 and 2 workers (and from it
@@ -48,6 +49,7 @@ from iapf_common.paths import config_file
 from iapf_planner.dwa import DwaLimits, DwaParams, DwaPlanner
 from iapf_planner.params import default_params
 from iapf_planner.planner import Planner, PlannerInput
+from iapf_planner.progress import GoalApproachChecker
 from sim_world.metrics import barn_score, episode_metrics, optimistic_exploration_length_m, shortest_path_length_m
 from sim_world.random_worlds import (corridor_scenario, crowd_scenario, dead_end_scenario, maze_scenario,
                                      random_scenario)
@@ -161,6 +163,17 @@ def time_budget_s(scenario: Scenario, shortest_m: float) -> float:
     return max(scenario.timeout_s, BUDGET_FACTOR * shortest_m / cruise_speed_mps(scenario) + BUDGET_SLACK_S)
 
 
+def longest_no_approach_s(result, approach_m: float) -> float:
+    """The longest time (s) the robot went without coming ``approach_m`` closer to the goal than its best
+    distance (the planner's unreachable-goal check, :class:`~iapf_planner.progress.GoalApproachChecker`, on the
+    true poses): what ``approach_time_allowance_s`` must exceed for the run to keep its goal."""
+    checker, longest_s = GoalApproachChecker(approach_m, math.inf), 0.0
+    for t_s, xy, goal_xy in zip(result.times_s, result.poses[:, :2], result.goal_positions):
+        checker.update(float(t_s), xy, goal_xy)
+        longest_s = max(longest_s, float(t_s) - checker.best_t_s)
+    return longest_s
+
+
 def summarize_run(set_name: str, name: str, planner: str, run, optimal_s: float,
                   shortest_m: float = math.nan, explore_m: float = math.nan) -> dict[str, Any]:
     """One row of a run (see the module docstring for the metrics); ``path_ratio`` (path length over
@@ -186,6 +199,7 @@ def summarize_run(set_name: str, name: str, planner: str, run, optimal_s: float,
         "guidance_ms_max": 1e3 * float(np.max(run.guidance_times_s)) if guided else math.nan,
         "replans": float(run.replans) if guided else math.nan,
         "final_goal_m": float(np.hypot(*(run.result.poses[-1, :2] - run.result.goal_positions[-1]))),
+        "no_approach_s": longest_no_approach_s(run.result, run.config.planner["required_approach_m"]),
         "believed_reached": bool(run.modes) and run.modes[-1] == "reached",
     }
 
@@ -336,7 +350,21 @@ SUMMARY_COLUMNS = ("runs", "success_pct", "collision_pct", "timeout_pct", "path_
 RUN_COLUMNS = ("set", "world", "planner", "outcome", "path_length_m", "shortest_m", "path_ratio", "explore_m",
                "explore_ratio", "time_s",
                "optimal_time_s", "min_clearance_m", "oscillations", "jerk_rms_mps3", "command_jerk_rms_mps3", "barn",
-               "compute_ms_mean", "guidance_pct", "guidance_ms_max", "replans", "final_goal_m", "believed_reached")
+               "compute_ms_mean", "guidance_pct", "guidance_ms_max", "replans", "final_goal_m", "no_approach_s",
+               "believed_reached")
+
+
+def approach_margin(rows: Sequence[dict[str, Any]]) -> str:
+    """The longest ``no_approach_s`` of a successful run per planner, against the planner's allowance."""
+    allowance_s = default_params().approach_time_allowance_s
+    parts = []
+    for planner in dict.fromkeys(row["planner"] for row in rows):
+        won = [row for row in rows if row["planner"] == planner and row["success"]]
+        if won:
+            worst = max(won, key=lambda row: row["no_approach_s"])
+            parts.append(f"{PLANNER_LABELS[planner]} {worst['no_approach_s']:.1f} s ({worst['world']})")
+    return (f"Longest time without a 0.5 m approach to the goal in a successful run (the unreachable-goal "
+            f"check fails a goal after {allowance_s:.0f} s of it): " + "; ".join(parts) + ".")
 
 
 def summary_table(result: SuiteResult, sets: dict[str, list[str]]) -> str:
@@ -536,7 +564,9 @@ A world without such a path is `unsolvable`: listed, not run, not counted as a f
 path length / that shortest path (successful runs; mean and largest); it is a known-map bound, which all
 but IAPF + guidance + map reach by exploring an unknown map with a 5 m lidar. `guidance_pct` = wall time of the guidance (grid updates of the
 step's scans + replanning + target choice) per control step over the 0.1 s period, mean over all steps.
-`final_goal_m` = true distance to the goal at the end; `believed_reached` = the planner ended in mode
+`final_goal_m` = true distance to the goal at the end; `no_approach_s` = the longest time without a 0.5 m
+approach to the goal (true poses; the planner fails a goal as unreachable after `approach_time_allowance_s`
+of that); `believed_reached` = the planner ended in mode
 `reached` (its fused UWB/odometry pose within its 0.1 m tolerance): a failure with both (< 0.5 m) is a
 localisation miss (UWB NLOS bias through walls), not a navigation failure, and is still counted as failed.
 
@@ -557,7 +587,7 @@ def write_page(result: SuiteResult, sets: dict[str, list[str]], speed_figures: S
     unsolvable = "; ".join(f"{SET_LABELS[s]}: {', '.join(n)}" for s, n in result.unsolvable.items()) or "none"
     text = [PAGE_HEADER.format(command=command, wall_min=result.wall_s / 60.0),
             f"{worlds} worlds, {len(result.rows)} runs. Unsolvable worlds (not run): {unsolvable}.\n",
-            "## Per set and planner\n", summary_table(result, sets), "",
+            "## Per set and planner\n", summary_table(result, sets), "", approach_margin(result.rows), "",
             "![scores](img/suite_scores.png)\n",
             "## IAPF + guidance (scans only / with the site map) against the target\n",
             "Target (issue \"Global guidance for the IAPF\"): success in >= 98 % of the solvable worlds, no "

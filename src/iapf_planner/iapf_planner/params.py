@@ -99,11 +99,8 @@ PLANNER_PARAMETERS = [
     ParameterSpec("odom_heading_drift_radps", 0.005, "Pose fusion: rate at which the odometry heading may drift "
                   "(yaw-rate bias, slip in turns); process noise of the map->odom rotation.",
                   min_value=1e-5, max_value=1.0),
-    ParameterSpec("motion_smoothing_s", 0.3, "Time constant smoothing the goal's velocity and acceleration "
-                  "estimates and the robot's acceleration.", min_value=0.0, max_value=10.0),
-    ParameterSpec("tag1_motion_smoothing_s", 1.0, "Time constant smoothing Tag1's velocity and acceleration "
-                  "estimates: its UWB fixes (about 0.1 m noise) differentiated twice need more smoothing than the "
-                  "goal.", min_value=0.0, max_value=10.0),
+    ParameterSpec("motion_smoothing_s", 0.3, "Time constant smoothing the goal's and Tag1's velocity and "
+                  "acceleration estimates and the robot's acceleration.", min_value=0.0, max_value=10.0),
     ParameterSpec("scan_max_invalid_ratio", 0.5, "Safety: a scan with more than this fraction of NaN beams "
                   "(REP-117: invalid measurement) is rejected and holds the robot until a valid scan.",
                   min_value=0.0, max_value=1.0),
@@ -128,6 +125,12 @@ PLANNER_PARAMETERS = [
                   "its baseline within movement_time_allowance_s.", min_value=0.01, max_value=10.0),
     ParameterSpec("movement_time_allowance_s", 30.0, "Progress checker: time allowed to move "
                   "required_movement_radius_m before the robot counts as stuck.", min_value=0.5, max_value=600.0),
+    ParameterSpec("required_approach_m", 0.5, "Unreachable-goal check: how much closer than its best distance "
+                  "the robot must come to a goal (that stays within this of where it was) within "
+                  "approach_time_allowance_s.", min_value=0.01, max_value=10.0),
+    ParameterSpec("approach_time_allowance_s", 150.0, "Unreachable-goal check: time allowed for an approach of "
+                  "required_approach_m before the goal fails as unreachable (a robot circling a walled-in goal "
+                  "keeps moving, so the movement check alone never fails it).", min_value=1.0, max_value=3600.0),
     ParameterSpec("max_recoveries", 3, "Recoveries (back off, planner reset) tried for one goal before it "
                   "fails and the robot stops.", min_value=0, max_value=100),
     ParameterSpec("backoff_distance_m", 0.3, "Recovery: distance driven straight backward when the rear "
@@ -242,7 +245,6 @@ class PlannerParams:
     odom_drift_mps: float
     odom_heading_drift_radps: float
     motion_smoothing_s: float
-    tag1_motion_smoothing_s: float
     scan_max_invalid_ratio: float
     collision_monitor_enabled: bool
     stop_zone_margin_m: float
@@ -253,6 +255,8 @@ class PlannerParams:
     progress_checker_enabled: bool
     required_movement_radius_m: float
     movement_time_allowance_s: float
+    required_approach_m: float
+    approach_time_allowance_s: float
     max_recoveries: int
     backoff_distance_m: float
     backoff_speed_mps: float

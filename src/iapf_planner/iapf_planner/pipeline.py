@@ -28,7 +28,7 @@ from iapf_planner.occupancy_grid import SiteMap
 from iapf_planner.params import PlannerParams
 from iapf_planner.planner import Planner, PlannerInput, PlannerOutput
 from iapf_planner.pose_estimation import PoseEstimator
-from iapf_planner.progress import ProgressChecker, RecoverySupervisor
+from iapf_planner.progress import GoalApproachChecker, ProgressChecker, RecoverySupervisor
 from iapf_planner.scan import scan_to_points
 from iapf_planner.tracking import ObstacleTracker, assign_tag_motion
 
@@ -182,10 +182,11 @@ class NavigationPipeline:
         self.tracker = ObstacleTracker(p.tracker_cluster_distance_m, p.tracker_gate_m, p.tracker_smoothing,
                                        p.tracker_max_extent_m)
         self.goal = PointMotion(p.motion_smoothing_s)
-        self.tag1 = PointMotion(p.tag1_motion_smoothing_s)
-        self.recovery = RecoverySupervisor(ProgressChecker(p.required_movement_radius_m,
-                                                           p.movement_time_allowance_s),
-                                           p.max_recoveries, p.backoff_distance_m, p.backoff_speed_mps)
+        self.tag1 = PointMotion(p.motion_smoothing_s)
+        self.recovery = RecoverySupervisor(
+            ProgressChecker(p.required_movement_radius_m, p.movement_time_allowance_s),
+            GoalApproachChecker(p.required_approach_m, p.approach_time_allowance_s),
+            p.max_recoveries, p.backoff_distance_m, p.backoff_speed_mps)
         self._points_xy = np.zeros((0, 2))
         self._points_velocity_xy = np.zeros((0, 2))
         self._points_accel_xy = np.zeros((0, 2))
@@ -368,6 +369,9 @@ class NavigationPipeline:
 
     def _failure(self) -> str:
         p = self.params
+        if self.recovery.unreachable:
+            return (f"failed: goal unreachable (no approach of {p.required_approach_m} m in "
+                    f"{p.approach_time_allowance_s} s)")
         return (f"failed: no progress of {p.required_movement_radius_m} m in {p.movement_time_allowance_s} s "
                 f"after {self.recovery.recoveries} recoveries")
 
@@ -402,7 +406,7 @@ class NavigationPipeline:
             else:
                 # The recovery only backs off: resetting the planner here would drop the virtual target that
                 # is leading the robot out of a trap (measured: arena success 82 % -> 55 % with a reset).
-                self.recovery.update(t_s, robot_xy, self._rear_clear)
+                self.recovery.update(t_s, robot_xy, self.goal.xy, self._rear_clear)
             if self.recovery.failed:
                 return self._hold((), robot_xy, self._failure())
         v_mps, omega_radps, zone = self._monitor(output.cmd_v_mps, output.cmd_omega_radps)

@@ -7,6 +7,11 @@ away from a baseline position within ``movement_time_allowance_s``; whenever it 
 where it is. Without that progress it is stuck, and a recovery runs: back off a short distance straight
 (when the rear is clear), then the planner restarts (fresh virtual target and history). After
 ``max_recoveries`` recoveries without progress the goal has failed; a new goal clears the count.
+
+Movement is not approach: a potential field can circle a walled-in goal for ever, moving all the time. The
+:class:`GoalApproachChecker` fails such a goal as unreachable: the robot has not come ``required_approach_m``
+closer than its best distance to a goal that stayed put (within ``required_approach_m``) for
+``approach_time_allowance_s``. A goal that moves on restarts the allowance, so a chase is never failed.
 """
 from __future__ import annotations
 
@@ -43,6 +48,34 @@ class ProgressChecker:
         return STUCK if t_s - self._baseline_t_s > self.movement_time_allowance_s else WAITING
 
 
+class GoalApproachChecker:
+    """Unreachable-goal guard on positions (m) and times (s): no approach to a static goal for too long."""
+
+    def __init__(self, required_approach_m: float, approach_time_allowance_s: float):
+        self.required_approach_m = required_approach_m
+        self.approach_time_allowance_s = approach_time_allowance_s
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the best distance: the next :meth:`update` starts a new allowance (``best_t_s``: the time of
+        the last approach, or of the restart)."""
+        self._goal_xy: np.ndarray | None = None
+        self._best_distance_m = np.inf
+        self.best_t_s = 0.0
+
+    def update(self, t_s: float, robot_xy, goal_xy) -> bool:
+        """True when the allowance ran out without an approach of ``required_approach_m``."""
+        goal_xy = np.asarray(goal_xy, dtype=float)
+        if self._goal_xy is None or float(np.hypot(*(goal_xy - self._goal_xy))) > self.required_approach_m:
+            self.reset()
+            self._goal_xy = goal_xy
+        distance_m = float(np.hypot(*(np.asarray(robot_xy, dtype=float) - goal_xy)))
+        if distance_m <= self._best_distance_m - self.required_approach_m or np.isinf(self._best_distance_m):
+            self._best_distance_m, self.best_t_s = distance_m, t_s
+            return False
+        return t_s - self.best_t_s > self.approach_time_allowance_s
+
+
 @dataclass
 class BackOff:
     """Drive straight backward at ``speed_mps`` until ``distance_m`` from ``start_xy`` or ``deadline_t_s``."""
@@ -59,11 +92,14 @@ class BackOff:
 
 
 class RecoverySupervisor:
-    """Progress checker + bounded recoveries; ``stuck`` stays set from a detection until progress returns."""
+    """Progress checker + bounded recoveries; ``stuck`` stays set from a detection until progress returns.
+    The approach checker fails the goal as ``unreachable`` at once (a recovery does not bring a walled-in goal
+    closer)."""
 
-    def __init__(self, checker: ProgressChecker, max_recoveries: int, backoff_distance_m: float,
-                 backoff_speed_mps: float):
+    def __init__(self, checker: ProgressChecker, approach: GoalApproachChecker, max_recoveries: int,
+                 backoff_distance_m: float, backoff_speed_mps: float):
         self.checker = checker
+        self.approach = approach
         self.max_recoveries = max_recoveries
         self.backoff_distance_m = backoff_distance_m
         self.backoff_speed_mps = backoff_speed_mps
@@ -73,12 +109,14 @@ class RecoverySupervisor:
         """A new goal: no recoveries spent, nothing failed."""
         self.recoveries = 0
         self.failed = False
+        self.unreachable = False
         self.stuck = False
         self.pause()
 
     def pause(self) -> None:
         """The robot is held on purpose (faults, goal reached, goal blocked): no allowance runs, no back-off."""
         self.checker.reset()
+        self.approach.reset()
         self.backoff: BackOff | None = None
 
     def backoff_command_mps(self, t_s: float, xy) -> float | None:
@@ -94,11 +132,15 @@ class RecoverySupervisor:
         self.backoff = None
         self.checker.reset()
 
-    def update(self, t_s: float, xy, rear_clear: Callable[[], bool]) -> bool:
+    def update(self, t_s: float, xy, goal_xy, rear_clear: Callable[[], bool]) -> bool:
         """Check progress after a planner step; True when a recovery starts now (the caller resets the planner).
 
-        Sets :attr:`failed` instead when ``max_recoveries`` are spent.
+        Sets :attr:`failed` instead when ``max_recoveries`` are spent, and with :attr:`unreachable` when the
+        goal has not come closer for the approach allowance.
         """
+        if self.approach.update(t_s, xy, goal_xy):
+            self.failed = self.unreachable = True
+            return False
         verdict = self.checker.update(t_s, xy)
         if verdict == PROGRESS:
             self.stuck = False

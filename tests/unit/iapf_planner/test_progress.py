@@ -1,7 +1,10 @@
 """Progress checker (Nav2 simple progress checker), back-off and bounded recoveries."""
 import numpy as np
 
-from iapf_planner.progress import PROGRESS, STUCK, WAITING, BackOff, ProgressChecker, RecoverySupervisor
+from iapf_planner.progress import (PROGRESS, STUCK, WAITING, BackOff, GoalApproachChecker, ProgressChecker,
+                                   RecoverySupervisor)
+
+GOAL_XY = (10.0, 0.0)
 
 
 def test_no_movement_beyond_the_radius_within_the_allowance_is_stuck():
@@ -25,8 +28,9 @@ def test_back_off_ends_at_its_distance_or_deadline():
     assert backoff.command_mps(6.0, (0.0, 0.0)) is None
 
 
-def supervisor(max_recoveries=2, backoff_distance_m=0.3):
-    return RecoverySupervisor(ProgressChecker(0.5, 5.0), max_recoveries, backoff_distance_m, 0.1)
+def supervisor(max_recoveries=2, backoff_distance_m=0.3, approach_time_allowance_s=1000.0):
+    return RecoverySupervisor(ProgressChecker(0.5, 5.0), GoalApproachChecker(0.5, approach_time_allowance_s),
+                              max_recoveries, backoff_distance_m, 0.1)
 
 
 def stand_still(sup, t0_s, seconds_s, rear_clear=True):
@@ -34,7 +38,7 @@ def stand_still(sup, t0_s, seconds_s, rear_clear=True):
     starts = []
     for k in range(int(round(seconds_s / 0.1))):
         t_s = t0_s + 0.1 * k
-        if sup.backoff is None and sup.update(t_s, (0.0, 0.0), lambda: rear_clear):
+        if sup.backoff is None and sup.update(t_s, (0.0, 0.0), GOAL_XY, lambda: rear_clear):
             starts.append(round(t_s, 3))
         elif sup.backoff is not None:
             sup.backoff_command_mps(t_s, (0.0, 0.0))
@@ -61,11 +65,52 @@ def test_progress_after_a_recovery_clears_stuck():
     sup = supervisor(backoff_distance_m=0.0)
     stand_still(sup, 0.0, 5.2)
     assert sup.stuck and sup.backoff is None
-    sup.update(5.3, (0.0, 0.0), lambda: True)
-    sup.update(6.0, (0.6, 0.0), lambda: True)
+    sup.update(5.3, (0.0, 0.0), GOAL_XY, lambda: True)
+    sup.update(6.0, (0.6, 0.0), GOAL_XY, lambda: True)
     assert not sup.stuck and sup.recoveries == 1
 
 
 def test_zero_recoveries_fails_at_the_first_stall():
     sup = supervisor(max_recoveries=0)
     assert stand_still(sup, 0.0, 5.2) == [] and sup.failed
+
+
+def circle_around(center_xy, radius_m, t_s):
+    """A robot circling ``center_xy`` at 0.3 m/s: always moving, never closer."""
+    angle = 0.3 * t_s / radius_m
+    return (center_xy[0] + radius_m * np.cos(angle), center_xy[1] + radius_m * np.sin(angle))
+
+
+def test_circling_a_static_goal_fails_it_as_unreachable_though_the_robot_keeps_moving():
+    sup = supervisor(approach_time_allowance_s=60.0)
+    for k in range(700):
+        t_s = 0.1 * k
+        sup.update(t_s, circle_around(GOAL_XY, 2.0, t_s), GOAL_XY, lambda: True)
+        if sup.failed:
+            break
+    assert sup.failed and sup.unreachable and sup.recoveries == 0  # the movement check never fired
+    assert 60.0 < t_s <= 60.2
+
+
+def test_approaching_or_chasing_a_moving_goal_is_never_unreachable():
+    approaching, chasing = GoalApproachChecker(0.5, 10.0), GoalApproachChecker(0.5, 10.0)
+    for k in range(3000):
+        t_s = 0.1 * k
+        assert not approaching.update(t_s, (0.01 * k, 0.0), (40.0, 0.0))  # 0.1 m/s toward a static goal
+        goal_xy = circle_around((0.0, 0.0), 2.5, 5.0 / 3.0 * t_s)  # the goal circles at 0.5 m/s ...
+        assert not chasing.update(t_s, circle_around((0.0, 0.0), 2.0, t_s), goal_xy)  # ... the robot lags
+
+
+def test_the_approach_allowance_restarts_on_pause_and_new_goal():
+    checker = GoalApproachChecker(0.5, 10.0)
+    assert not checker.update(0.0, (0.0, 0.0), GOAL_XY)
+    assert not checker.update(10.0, (0.2, 0.0), GOAL_XY)
+    assert checker.update(10.2, (0.2, 0.0), GOAL_XY)  # only 0.2 m closer in 10.2 s
+    checker.reset()
+    assert not checker.update(10.3, (0.2, 0.0), GOAL_XY)
+    sup = supervisor(approach_time_allowance_s=10.0)
+    for k in range(105):
+        sup.update(0.1 * k, circle_around(GOAL_XY, 2.0, 0.1 * k), GOAL_XY, lambda: True)
+    assert sup.unreachable
+    sup.new_goal()
+    assert not sup.failed and not sup.unreachable
