@@ -7,8 +7,9 @@ the bag to ``bags/<run>.rrd`` and prints the outcome and how to open both.
 
 The planner is the IAPF with the global guidance (Section 7's proposal, ``src/iapf_planner/GUIDANCE.md``), the
 configuration this project recommends; ``--no-guidance`` runs the paper's IAPF alone, which in the arena is
-on a knife edge (README, "Status": it reached the goal in 2 of 2 in-process runs and timed out or left the
-arena in 5 of 5 process-graph runs), ``--algorithm apf`` the classic APF.
+on a knife edge (README, "Status": it reaches the goal headless and in-process, and in 6 of 10 process-graph
+runs since the sensors joined the lockstep; the other 4 left the unwalled arena), ``--algorithm apf`` the
+classic APF.
 """
 from __future__ import annotations
 
