@@ -125,6 +125,22 @@ def test_stops_at_the_goal_and_reports_it(ros_context, executor):
     assert all(t.linear.x == 0.0 and t.angular.z == 0.0 for t in world.twists[-4:])
 
 
+def test_each_scan_is_stepped_at_once_and_its_stamp_reported_in_the_status(ros_context, executor):
+    """The latency probe's pairing (benchmarks/bench_graph.py): a status whose scan_stamp_s is a scan's stamp
+    follows that scan; a rejected scan leaves the last accepted stamp."""
+    world = World(ros_context, executor)
+    for _ in range(10):
+        world.tick(FREE)
+    assert float(world.last_status("scan_stamp_s")) == pytest.approx(world.t_s, abs=1e-9)
+    world.t_s += 0.05  # between two clock ticks: only the scan's own step can report it
+    world.publish_scan(FREE)
+    world.spin(0.2)
+    assert world.last_status("scan_stamp_s") == f"{world.t_s:.9f}"
+    accepted_s = world.t_s
+    world.tick(np.full(360, np.nan))
+    assert world.last_status("scan_stamp_s") == f"{accepted_s:.9f}"
+
+
 def test_cmd_vel_can_be_remapped(ros_context, executor):
     world = World(ros_context, executor, cli_args=["--ros-args", "-r", "/cmd_vel:=/cmd_vel_raw"])
     remapped = []
