@@ -14,7 +14,8 @@ guidance's /iapf/global_path, nav_msgs/Path) and ``world/grid`` (the guidance's 
 nav_msgs/OccupancyGrid, as an image placed by a Transform3D like the heat map and drawn under it: unknown
 cells transparent, free light, occupied dark); time series ``plots/v``, ``plots/omega``
 (/cmd_vel), ``plots/wheel_speeds/<joint>`` (velocity of the wheel joints), ``plots/cylinders/<joint>``
-(position of the cylinder joints) from /joint_commands, ``plots/mode`` (/iapf/status key "mode",
+(cylinder length: the prismatic joint's position, its extension, plus the cylinder's minimum length from
+``config/robot_geometry.yaml``) from /joint_commands, ``plots/mode`` (/iapf/status key "mode",
 coded by :data:`MODE_CODES`) and ``plots/guidance`` (key "guidance", coded by :data:`GUIDANCE_CODES`).
 """
 from __future__ import annotations
@@ -27,7 +28,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from hybrid_leg_kinematics.joint_names import CYLINDERS, WHEELS
+from hybrid_leg_kinematics.geometry import load_robot_geometry
+from hybrid_leg_kinematics.joint_names import AUX_CYLINDERS, MAIN_CYLINDERS, WHEELS
 from iapf_common.frames import compose, yaw_from_quaternion
 from iapf_common.parameters import ParameterSpec, load_ros_params_file, validate
 from iapf_common.paths import config_file
@@ -165,6 +167,16 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
+def cylinder_min_lengths_m() -> dict[str, float]:
+    """Each cylinder joint's minimum length (m): its JointState position is the extension beyond it."""
+    geometry = load_robot_geometry()
+    lengths = {}
+    for leg_name, leg in geometry.legs.items():
+        lengths.update({name: leg.main_min_length_m for name in MAIN_CYLINDERS[leg_name]})
+        lengths.update({name: leg.aux_min_length_m for name in AUX_CYLINDERS[leg_name]})
+    return lengths
+
+
 class RerunMapper:
     """Logs messages to ``recording``: ``handle(topic, msg, time_ns)`` for every topic in :data:`TOPIC_TYPES`."""
 
@@ -180,6 +192,7 @@ class RerunMapper:
         self._last_path_ns: Optional[int] = None
         self._last_heatmap_ns: Optional[int] = None
         self._mode: Optional[str] = None
+        self._cylinder_min_lengths_m = cylinder_min_lengths_m()
         self._handlers: dict[str, Callable[[Any, int], None]] = {
             "/sim/world_markers": self._world_markers, "/sim/obstacles": self._moving_obstacles,
             "/sim/ground_truth": self._ground_truth, "/odom": self._odom, "/scan": self._scan,
@@ -319,8 +332,9 @@ class RerunMapper:
         for i, name in enumerate(msg.name):
             if name in WHEELS and i < len(msg.velocity):
                 self.rec.log(f"plots/wheel_speeds/{name}", rr.Scalars(float(msg.velocity[i])))
-            elif name in CYLINDERS and i < len(msg.position):
-                self.rec.log(f"plots/cylinders/{name}", rr.Scalars(float(msg.position[i])))
+            elif name in self._cylinder_min_lengths_m and i < len(msg.position):
+                length_m = self._cylinder_min_lengths_m[name] + float(msg.position[i])
+                self.rec.log(f"plots/cylinders/{name}", rr.Scalars(length_m))
 
     @staticmethod
     def _due(last_ns: Optional[int], period_s: float, time_ns: int) -> bool:

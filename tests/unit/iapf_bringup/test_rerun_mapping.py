@@ -9,6 +9,7 @@ import rerun as rr
 from mcap_ros2._dynamic import serialize_dynamic
 from rerun.chunk import RrdReader
 
+from hybrid_leg_kinematics.geometry import load_robot_geometry
 from iapf_common.parameters import validate
 from iapf_bringup import mcap_layout as layout
 from iapf_bringup.bag_to_rrd import convert, run
@@ -286,3 +287,14 @@ def test_converter_errors_are_one_line(tmp_path, capsys):
     assert capsys.readouterr().err.strip().startswith("bag_to_rrd: error: no such bag")
     with pytest.raises(BagReadError):
         convert(tmp_path / "nope", tmp_path / "x.rrd", PARAMS)
+
+
+def test_cylinder_plots_are_lengths_the_joint_extension_plus_the_minimum_length(tmp_path):
+    write_demo_bag(tmp_path / "demo")
+    convert(tmp_path / "demo", tmp_path / "demo.rrd", PARAMS)
+    (chunk,) = [c for c in RrdReader(tmp_path / "demo.rrd").stream()
+                if c.entity_path == "/plots/cylinders/foot_main_cylinder_1"]
+    batch = chunk.to_record_batch()
+    values = [v[0] for v in batch.column(batch.schema.get_field_index("Scalars:scalars")).to_pylist()]
+    minimum_m = load_robot_geometry().legs["foot"].main_min_length_m
+    assert values == pytest.approx([minimum_m + 0.2 + 0.01 * i for i in range(STEPS)])  # the bag's extensions
