@@ -9,6 +9,15 @@ _CLAIM = DomainClaim()
 isolate_this_process(_CLAIM.domain_id)
 
 
+def pytest_collection_finish(session):
+    """A test module that sets its own ROS_DOMAIN_ID at import would move every later test onto it (and onto
+    any parallel run's): refuse to run instead."""
+    domain_id = os.environ.get("ROS_DOMAIN_ID")
+    if domain_id != str(_CLAIM.domain_id):
+        raise pytest.UsageError(f"ROS_DOMAIN_ID changed during collection ({_CLAIM.domain_id} -> {domain_id}): "
+                                "tests must use the session's claimed domain (tests/conftest.py)")
+
+
 @pytest.fixture
 def ros_context():
     """A private, initialised rclpy Context, shut down and destroyed after the test."""
