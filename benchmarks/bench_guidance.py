@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 
-from iapf_common.parameters import validate
 from iapf_planner.global_path import plan_path
-from iapf_planner.guidance import GUIDANCE_PARAMETERS, GUIDANCE_RULES, GlobalGuidance, GuidanceParams
+from iapf_planner.guidance import GlobalGuidance
+from iapf_planner.params import default_params
 from sim_world.geometry import Geometry, Wall
 
 CONTROL_PERIOD_S = 0.1
@@ -34,9 +34,8 @@ def area() -> Geometry:
 
 
 def main(duration_s: float = 60.0) -> None:
-    params = GuidanceParams.from_values(validate(GUIDANCE_PARAMETERS, {
-        "grid_origin_x_m": 0.0, "grid_origin_y_m": 0.0, "grid_width_m": 25.0, "grid_height_m": 25.0},
-        GUIDANCE_RULES))
+    params = default_params(grid_origin_x_m=0.0, grid_origin_y_m=0.0, grid_width_m=25.0,
+                            grid_height_m=25.0).guidance
     guidance = GlobalGuidance(params, robot_radius_m=0.5, safety_m=1.0)
     geometry, goal = area(), np.array([12.0, 12.0])
     angles = np.linspace(-math.pi, math.pi, BEAMS, endpoint=False)

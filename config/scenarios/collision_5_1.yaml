@@ -7,7 +7,6 @@ dt_s: 0.1
 timeout_s: 300.0
 robot:
   start: [1.0, 0.0, 0.0]
-  radius_m: 0.5
 world:
   bounds: {x_m: [-2.0, 30.0], y_m: [-8.0, 8.0]}
   static_obstacles:

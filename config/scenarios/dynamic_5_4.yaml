@@ -7,7 +7,6 @@ dt_s: 0.1
 timeout_s: 400.0
 robot:
   start: [1.0, 1.0, 0.785398]
-  radius_m: 0.5
 world:
   bounds: {x_m: [-1.0, 18.0], y_m: [-4.0, 15.0]}
   moving_obstacles:

@@ -16,7 +16,6 @@ planner_overrides:
   robot_speed_mps: 0.5
 robot:
   start: [10.0, 0.8, 1.5707963]
-  radius_m: 0.5
 world:
   bounds: {x_m: [0.0, 15.5], y_m: [0.0, 25.0]}
   static_obstacles:

@@ -6,7 +6,6 @@ dt_s: 0.1
 timeout_s: 400.0
 robot:
   start: [1.0, 0.0, 0.0]
-  radius_m: 0.5
 world:
   bounds: {x_m: [-2.0, 17.0], y_m: [-10.0, 10.0]}
   static_obstacles:

@@ -7,11 +7,13 @@ overrides, and renders the ``--ros-args`` a ROS user would pass to ``ros2 run``.
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from iapf_common.paths import config_dir
+from iapf_common.robot import robot_file
+from sim_world.scenario import load_scenario, resolve_scenario_path
 
 
 @dataclass(frozen=True)
@@ -22,6 +24,8 @@ class NodeLaunch:
     module: str
     node_class: str
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    robot_file: Path | None = None
+    """The robot description (``config/robots/<name>.yaml``) every node of the graph is given."""
 
     @property
     def params_file(self) -> Path:
@@ -29,8 +33,10 @@ class NodeLaunch:
         return config_dir() / f"{self.name}.yaml"
 
     def ros_args(self) -> list[str]:
-        """The ``--ros-args`` section: the params file, then ``-p name:=value`` for each override."""
-        args = ["--ros-args", "--params-file", str(self.params_file), "-p", "use_sim_time:=true"]
+        """The ``--ros-args`` section: the robot description, the node's params file, then ``-p name:=value``
+        for each override."""
+        robot = ["--params-file", str(self.robot_file)] if self.robot_file is not None else []
+        args = ["--ros-args", *robot, "--params-file", str(self.params_file), "-p", "use_sim_time:=true"]
         for name, value in self.overrides.items():
             args += ["-p", f"{name}:={_yaml_scalar(value)}"]
         return args
@@ -63,9 +69,12 @@ def graph(
     planner_overrides: Mapping[str, Any] | None = None,
     sim_overrides: Mapping[str, Any] | None = None,
     rerun_rrd: str | None = None,
+    robot: str | None = None,
 ) -> list[NodeLaunch]:
     """The nodes of a run of ``scenario`` (a name under config/scenarios or a path).
 
+    ``robot`` names the robot description given to every node (a name under config/robots/ or a file; default
+    the one the scenario is made for).
     ``drive`` selects how sim_world moves the robot: from the kinematics node's ``/joint_commands`` (the full
     chain) or directly from ``/cmd_vel`` (planner-only runs, no kinematics node). ``record_dir`` adds the
     MCAP recorder, writing ``<record_dir>/<bag_name>/`` (empty name: rosbag2's timestamped default).
@@ -93,7 +102,8 @@ def graph(
     if rerun_rrd is not None:
         nodes.append(NodeLaunch("rerun_bridge", "iapf_bringup.rerun_bridge",
                                 "iapf_bringup.rerun_bridge:RerunBridgeNode", {"rrd_path": rerun_rrd}))
-    return nodes
+    description = robot_file(robot or load_scenario(resolve_scenario_path(scenario)).robot_description)
+    return [replace(node, robot_file=description) for node in nodes]
 
 
 def names(nodes: Sequence[NodeLaunch]) -> list[str]:

@@ -32,13 +32,14 @@ from iapf_common.parameters import load_ros_params_file, validate
 from iapf_common.paths import config_file
 from iapf_planner.dwa import DwaLimits, DwaParams, DwaPlanner
 from iapf_planner.occupancy_grid import GridGeometry, SiteMap
-from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams
+from iapf_common.robot import load_robot_values
+from iapf_planner.params import PlannerParams, planner_values
 from iapf_planner.pipeline import NavigationPipeline, ScanReading
 from sim_world.odometry import OdometryNoise, WheelOdometry
 from sim_world.params import SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
 from sim_world.robot import RobotState
 from sim_world.runner import EpisodeResult, run_episode
-from sim_world.scenario import Scenario
+from sim_world.scenario import Scenario, with_robot
 from sim_world.site_map import site_map
 from sim_world.world import World
 from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
@@ -64,12 +65,14 @@ OBSERVATION_KEYS = ("t_s", "odometry", "tag0_fixes", "tag1_fixes", "goal", "scan
 
 @dataclass(frozen=True)
 class HeadlessConfig:
-    """Validated parameter dicts of the four nodes taking part in a headless run."""
+    """Validated parameter dicts of the four nodes taking part in a headless run, and the robot description
+    given to all of them."""
 
     planner: dict[str, Any]
     lidar: dict[str, Any]
     uwb: dict[str, Any]
     sim_world: dict[str, Any]
+    robot: dict[str, Any] = field(default_factory=dict)
 
 
 def _file_values(file_name: str, node_name: str) -> dict[str, Any]:
@@ -77,22 +80,25 @@ def _file_values(file_name: str, node_name: str) -> dict[str, Any]:
 
 
 def load_config(scenario: Scenario, planner_overrides: Optional[Mapping[str, Any]] = None,
-                seed: Optional[int] = None) -> HeadlessConfig:
-    """The nodes' parameters from the config files, validated; the scenario's ``planner_overrides`` and then
-    ``planner_overrides`` (e.g. ``{"algorithm": "apf"}``) go over the planner file.
+                seed: Optional[int] = None, robot: Optional[str] = None) -> HeadlessConfig:
+    """The nodes' parameters from the config files, validated; the robot description (``robot``, a name under
+    config/robots/ or a file; default the scenario's), the scenario's ``planner_overrides`` and then
+    ``planner_overrides`` (e.g. ``{"algorithm": "apf"}``, ``{"profile": "paper"}``) go over the planner file.
 
     ``seed`` (if given) replaces the ``seed`` parameter of lidar_sim, uwb_sim and sim_world (odometry), so
     repeated runs of one world can draw other noise. Raises ParameterError for bad values.
     """
-    planner_values = {**_file_values("iapf_planner.yaml", "iapf_planner"), **scenario.planner_overrides,
-                      **dict(planner_overrides or {})}
+    robot_values = load_robot_values(robot or scenario.robot_description)
+    given = {**_file_values("iapf_planner.yaml", "iapf_planner"), **robot_values, **scenario.planner_overrides,
+             **dict(planner_overrides or {})}
     seeded = {} if seed is None else {"seed": int(seed)}
     return HeadlessConfig(
-        planner=validate(PLANNER_PARAMETERS, planner_values, PLANNER_RULES),
+        planner=planner_values(given),
         lidar=validate(LIDAR_PARAMETERS, {**_file_values("lidar_sim.yaml", "lidar_sim"), **seeded}, LIDAR_RULES),
         uwb=validate(UWB_PARAMETERS, {**_file_values("uwb_sim.yaml", "uwb_sim"), **seeded}, UWB_RULES),
         sim_world=validate(SIM_WORLD_PARAMETERS, {**_file_values("sim_world.yaml", "sim_world"), **seeded},
                            SIM_WORLD_RULES),
+        robot=robot_values,
     )
 
 
@@ -327,11 +333,12 @@ def world_site_map(world: World, resolution_m: float) -> SiteMap:
 def run_headless(scenario: Scenario, algorithm: Optional[str] = None,
                  planner_overrides: Optional[Mapping[str, Any]] = None, seed: Optional[int] = None,
                  timeout_s: Optional[float] = None, stop_on_collision: bool = True,
-                 dwa_overrides: Optional[Mapping[str, Any]] = None) -> HeadlessRun:
+                 dwa_overrides: Optional[Mapping[str, Any]] = None, robot: Optional[str] = None) -> HeadlessRun:
     """One closed-loop episode of ``scenario`` with ``algorithm`` (one of :data:`LOCAL_PLANNERS`; default:
     the config's choice; ``iapf_guided`` = IAPF with ``guidance_enabled``, ``iapf_guided_map`` also with
     ``guidance_use_map``: the grid starts from :func:`world_site_map`, as the node's from ``/map``). ``dwa_overrides`` set DWA
-    parameters (``algorithm="dwa"`` only).
+    parameters (``algorithm="dwa"`` only). ``robot`` names the robot description (default the scenario's); the
+    simulated robot and the planner both take it.
 
     The planner's control period must equal the scenario's ``dt_s`` (the planner steps once per sim step);
     a mismatch raises ValueError, as does an unknown algorithm.
@@ -339,7 +346,8 @@ def run_headless(scenario: Scenario, algorithm: Optional[str] = None,
     if algorithm is not None and algorithm not in LOCAL_PLANNERS:
         raise ValueError(f"algorithm must be one of {LOCAL_PLANNERS}, got {algorithm!r}")
     overrides = {**dict(planner_overrides or {}), **PLANNER_VALUES.get(algorithm, {})}
-    config = load_config(scenario, overrides, seed)
+    config = load_config(scenario, overrides, seed, robot)
+    scenario = with_robot(scenario, config.robot)
     if not math.isclose(config.planner["control_period_s"], scenario.dt_s, rel_tol=1e-9):
         raise ValueError(f"planner control_period_s ({config.planner['control_period_s']}) must equal the "
                          f"scenario dt_s ({scenario.dt_s}): the planner steps once per sim step")

@@ -1,23 +1,27 @@
 """Declare a package's :class:`~iapf_common.parameters.ParameterSpec` rows on an rclpy node.
 
-Nav2's ``ParameterHandler`` pattern: every parameter is declared with a descriptor (description, range,
-read-only flag), the values are validated once with the cross-parameter rules, and later changes through
-``ros2 param set`` go through the same validation and are refused with the same messages.
+Nav2's ``ParameterHandler`` pattern: every parameter is declared with a descriptor (description, unit,
+derivation rule, range, read-only flag), the values are validated once with the cross-parameter rules, and
+later changes through ``ros2 param set`` go through the same validation and are refused with the same messages.
+A derived parameter (see :class:`~iapf_common.parameters.Derivation`) is declared with its derived value as
+the default, so a value from a params file or ``-p`` wins, as for any other parameter.
 """
 from __future__ import annotations
 
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable, Mapping, Optional
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
-from iapf_common.parameters import ParameterError, ParameterSpec, Rule, validate
+from iapf_common.parameters import ParameterError, ParameterSpec, Rule, suggestion, validate
+from iapf_common.robot import SHARED_PREFIXES
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
-    """A ROS parameter descriptor carrying the spec's description and range."""
-    text = spec.description + (f" One of {list(spec.choices)}." if spec.choices else "")
-    result = ParameterDescriptor(name=spec.name, description=text, read_only=spec.read_only)
+    """A ROS parameter descriptor carrying the spec's documentation (description, unit, choices, derivation)
+    and its range, so ``ros2 param describe`` tells the truth."""
+    result = ParameterDescriptor(name=spec.name, description=spec.documentation, read_only=spec.read_only,
+                                 dynamic_typing=spec.kind is float)
     if spec.kind is float and (spec.min_value is not None or spec.max_value is not None):
         result.floating_point_range = [FloatingPointRange(
             from_value=float(spec.min_value if spec.min_value is not None else -1e308),
@@ -33,33 +37,37 @@ def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
 _FRAMEWORK_PARAMETERS = ("use_sim_time", "start_type_description_service")
 
 
-def _reject_undeclared_overrides(node: Node, declared: set[str]) -> None:
-    """A parameter given on the command line or in a params file that the node does not have is an error.
+def given_values(node: Node, declared: set[str]) -> dict[str, Any]:
+    """The values given to the node (params files, ``-p``, ``parameter_overrides``) for its own parameters.
 
-    rclpy keeps such overrides silently unused; a misspelt name would then run with the default.
+    A given name the node does not have is an error (rclpy would keep it silently unused, and a misspelt name
+    would run with the default), except rclpy's own and the shared robot description (``robot.*``, given to
+    every node through a ``/**`` section) that a node not using it ignores.
     """
     given = getattr(node, "_parameter_overrides", {})
     unknown = sorted(name for name in given if name not in declared and name not in _FRAMEWORK_PARAMETERS
-                     and not name.startswith("qos_overrides."))
+                     and not name.startswith(("qos_overrides.", *SHARED_PREFIXES)))
     if unknown:
-        raise ParameterError("invalid parameters:\n  " + "\n  ".join(f"{name}: unknown parameter" for name in unknown))
+        raise ParameterError("invalid parameters:\n  " + "\n  ".join(
+            f"{name}: unknown parameter{suggestion(name, declared)}" for name in unknown))
+    return {name: parameter.value for name, parameter in given.items() if name in declared}
 
 
-def declare_and_validate(node: Node, specs: Iterable[ParameterSpec], rules: Iterable[Rule] = ()) -> dict[str, Any]:
-    """Declare every spec on ``node``, validate the values it was given, and guard later changes.
+def declare_and_validate(node: Node, specs: Iterable[ParameterSpec], rules: Iterable[Rule] = (),
+                         resolve: Optional[Callable[[Mapping[str, Any]], Mapping[str, Any]]] = None
+                         ) -> dict[str, Any]:
+    """Validate the values ``node`` was given (after ``resolve``, e.g. a profile layered under them), declare
+    every spec with its resolved value and descriptor, and guard later changes.
 
     Raises :class:`~iapf_common.parameters.ParameterError` when the start-up values are invalid; the node
     entry runner turns that into a clear log line and a refusal to start.
     """
     specs = list(specs)
     rules = list(rules)
-    _reject_undeclared_overrides(node, {spec.name for spec in specs})
+    given = given_values(node, {spec.name for spec in specs})
+    current = validate(specs, resolve(given) if resolve is not None else given, rules)
     for spec in specs:
-        # Range checks are ours (validate), so rclpy's own range enforcement does not pre-empt our message.
-        node.declare_parameter(spec.name, spec.default, ParameterDescriptor(
-            description=descriptor(spec).description, read_only=spec.read_only,
-            dynamic_typing=spec.kind is float))
-    current = validate(specs, {spec.name: node.get_parameter(spec.name).value for spec in specs}, rules)
+        node.declare_parameter(spec.name, current[spec.name], descriptor(spec))
 
     def on_set(parameters) -> SetParametersResult:
         proposed = dict(current)

@@ -1,18 +1,28 @@
 """Parameter schemas: one declaration per parameter, validated once, shared by nodes and headless runs.
 
-A package lists its parameters as :class:`ParameterSpec` rows (name, default, range, description) and its
-cross-parameter rules as functions. The ROS node declares them with descriptors built from the same rows
-(:mod:`iapf_common.node_parameters`); the headless tools read the same ROS parameter YAML files with
-:func:`load_ros_params_file`. Bad values are rejected with every problem listed, never clamped.
+A package declares its parameters once, as the typed fields of a frozen dataclass made with
+:func:`parameter` (default, description, range, unit, and optionally a :class:`Derivation`: a default computed
+from other parameters by a documented rule, e.g. the robot description) and :func:`group` (a nested dataclass
+whose names share a prefix, ``robot.radius_m``). :func:`parameter_specs` turns the class into
+:class:`ParameterSpec` rows, :func:`build` turns validated values into an instance. Cross-parameter rules are
+functions, most of them made by the factories :func:`less_than`, :func:`at_most`, :func:`greater_than`. The ROS
+node declares the rows with descriptors (:mod:`iapf_common.node_parameters`); the headless tools read the same
+ROS parameter YAML files with :func:`load_ros_params_file`. Bad values are rejected with every problem listed,
+never clamped.
+
+Precedence of a value: given explicitly (a params file, ``-p``, an override) > derived (when the spec has a
+derivation) > the declared default.
 
 No rclpy import here: this module is used by pure cores and tests too.
 """
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
+from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, TypeVar
 
 import yaml
 
@@ -25,8 +35,28 @@ class ParameterError(ValueError):
 
 
 @dataclass(frozen=True)
+class Derivation:
+    """A default computed from other parameters: ``rule`` is the documented formula (``"2 x robot.radius_m"``),
+    ``compute(values)`` evaluates it on the values resolved so far (parameters declared earlier)."""
+
+    rule: str
+    compute: Callable[[Mapping[str, Any]], Any]
+
+
+def proportional(source: str, factor: float) -> Derivation:
+    """The default ``factor x source``."""
+    return Derivation(f"{factor:g} x {source}", lambda values: factor * values[source])
+
+
+def same_as(source: str) -> Derivation:
+    """The default ``source``'s value."""
+    return Derivation(source, lambda values: values[source])
+
+
+@dataclass(frozen=True)
 class ParameterSpec:
-    """One parameter: its name (dotted for nested YAML keys), default, description and admissible values."""
+    """One parameter: its name (dotted for nested YAML keys), default, description and admissible values;
+    ``derived`` computes the default from other parameters (see :class:`Derivation`)."""
 
     name: str
     default: Any
@@ -35,6 +65,21 @@ class ParameterSpec:
     max_value: Optional[float] = None
     choices: Optional[Sequence[Any]] = None
     read_only: bool = False
+    unit: str = ""
+    derived: Optional[Derivation] = None
+
+    @property
+    def documentation(self) -> str:
+        """The description with the unit, the admissible values and the derivation rule, for descriptors,
+        ``--help`` and generated docs."""
+        parts = [self.description]
+        if self.unit:
+            parts.append(f"Unit: {self.unit}.")
+        if self.choices is not None:
+            parts.append(f"One of {list(self.choices)}.")
+        if self.derived is not None:
+            parts.append(f"Default derived: {self.derived.rule}.")
+        return " ".join(parts)
 
     @property
     def kind(self) -> type:
@@ -69,23 +114,31 @@ def validate(
     rules: Iterable[Rule] = (),
     allow_unknown: bool = False,
 ) -> dict[str, Any]:
-    """Merge ``values`` over the defaults and check every value and rule.
+    """Resolve every parameter (given value > derived default > declared default) and check every value and
+    rule.
 
-    Returns the complete parameter dict. Raises :class:`ParameterError` naming every unknown key,
-    out-of-range value, wrong type and broken cross-parameter rule at once.
+    Derived defaults are computed in declaration order, each from the values resolved before it. Returns the
+    complete parameter dict. Raises :class:`ParameterError` naming every unknown key, out-of-range value
+    (given or derived), wrong type and broken cross-parameter rule at once.
     """
     by_name = {spec.name: spec for spec in specs}
     problems = []
     if not allow_unknown:
-        problems += [f"{name}: unknown parameter" for name in values if name not in by_name]
-    merged = {name: spec.default for name, spec in by_name.items()}
-    for name, value in values.items():
-        spec = by_name.get(name)
-        if spec is None:
+        problems += [f"{name}: unknown parameter{suggestion(name, by_name)}" for name in values
+                     if name not in by_name]
+    merged: dict[str, Any] = {}
+    for name, spec in by_name.items():
+        if name in values:
+            value, origin = values[name], ""
+        elif spec.derived is not None:
+            value, origin = spec.derived.compute(merged), f" (derived: {spec.derived.rule})"
+        else:
+            merged[name] = spec.default
             continue
         problem = spec.check(value)
         if problem:
-            problems.append(problem)
+            problems.append(problem + origin)
+            merged[name] = spec.default
         else:
             merged[name] = spec.coerce(value)
     if not problems:
@@ -93,6 +146,87 @@ def validate(
     if problems:
         raise ParameterError("invalid parameters:\n  " + "\n  ".join(problems))
     return merged
+
+
+def suggestion(name: str, known: Iterable[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the closest known name, else ``""``."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _compare(a: str, b: str, holds: Callable[[Any, Any], bool], relation: str, why: str) -> Rule:
+    def rule(values: Mapping[str, Any]) -> Optional[str]:
+        if holds(values[a], values[b]):
+            return None
+        return f"{a} ({values[a]}) must {relation} {b} ({values[b]})" + (f": {why}" if why else "")
+    rule.__name__ = f"{a}_{relation.replace(' ', '_')}_{b}"
+    return rule
+
+
+def less_than(a: str, b: str, why: str = "") -> Rule:
+    """The rule ``a < b`` ("a (1.0) must be smaller than b (0.5): why")."""
+    return _compare(a, b, lambda x, y: x < y, "be smaller than", why)
+
+
+def greater_than(a: str, b: str, why: str = "") -> Rule:
+    """The rule ``a > b``."""
+    return _compare(a, b, lambda x, y: x > y, "be greater than", why)
+
+
+def at_most(a: str, b: str, why: str = "") -> Rule:
+    """The rule ``a <= b`` (e.g. a ``min`` and its ``max``: "a must not exceed b")."""
+    return _compare(a, b, lambda x, y: x <= y, "not exceed", why)
+
+
+def at_least(a: str, b: str, why: str = "") -> Rule:
+    """The rule ``a >= b``."""
+    return _compare(a, b, lambda x, y: x >= y, "not be smaller than", why)
+
+
+# Declaration as dataclass fields --------------------------------------------------------------------------
+
+_SPEC_KEY = "iapf_parameter"
+_GROUP_KEY = "iapf_parameter_group"
+ParameterSet = TypeVar("ParameterSet")
+
+
+def parameter(default: Any, description: str, *, min_value: Optional[float] = None,
+              max_value: Optional[float] = None, choices: Optional[Sequence[Any]] = None, unit: str = "",
+              read_only: bool = False, derived: Optional[Derivation] = None) -> Any:
+    """A dataclass field declaring one parameter (its name is the field's name, its type the default's)."""
+    spec = ParameterSpec("", default, description, min_value, max_value, choices, read_only, unit, derived)
+    return dataclasses.field(default=default, metadata={_SPEC_KEY: spec})
+
+
+def group(cls: type, prefix: str) -> Any:
+    """A dataclass field holding the parameters of ``cls``, named ``prefix + field name`` (``"robot."``)."""
+    return dataclasses.field(default_factory=cls, metadata={_GROUP_KEY: prefix})
+
+
+def parameter_specs(cls: type, prefix: str = "") -> list[ParameterSpec]:
+    """The :class:`ParameterSpec` rows of a declared dataclass, in declaration order (groups expanded)."""
+    specs = []
+    for item in dataclasses.fields(cls):
+        if _GROUP_KEY in item.metadata:
+            specs += parameter_specs(item.default_factory, prefix + item.metadata[_GROUP_KEY])
+        else:
+            specs.append(dataclasses.replace(item.metadata[_SPEC_KEY], name=prefix + item.name))
+    return specs
+
+
+def build(cls: type[ParameterSet], values: Mapping[str, Any], prefix: str = "") -> ParameterSet:
+    """An instance of the declared dataclass from validated ``values`` (every name present)."""
+    names = [spec.name for spec in parameter_specs(cls, prefix)]
+    missing = [name for name in names if name not in values]
+    if missing:
+        raise ValueError(f"{cls.__name__}: missing {missing}; pass the dict validate() returned")
+    arguments = {}
+    for item in dataclasses.fields(cls):
+        if _GROUP_KEY in item.metadata:
+            arguments[item.name] = build(item.default_factory, values, prefix + item.metadata[_GROUP_KEY])
+        else:
+            arguments[item.name] = values[prefix + item.name]
+    return cls(**arguments)
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -107,8 +241,9 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def load_ros_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
-    """Read the ``ros__parameters`` of ``node_name`` (and of the ``/**`` wildcard) from a ROS params file.
+def load_ros_params_file(path: str | Path, node_name: Optional[str]) -> dict[str, Any]:
+    """Read the ``ros__parameters`` of ``node_name`` (and of the ``/**`` wildcard) from a ROS params file;
+    ``node_name`` None reads the wildcard section alone (a robot description).
 
     Follows the layout ``ros2 run ... --ros-args --params-file`` reads: ``node_name: ros__parameters: {...}``,
     the node name optionally with a leading ``/`` or namespace. Raises :class:`ParameterError` for a missing,

@@ -12,6 +12,12 @@ v < 0), ``half_angle_rad`` either side of it: radius ``robot_radius + stop_margi
 slowdown_margin``. Points are the raw ranges in the laser frame moved into base_link by the mount; REP-117
 ``-inf`` (closer than range_min) counts as a point at range_min, ``+inf`` and NaN as no point.
 
+The stopping bound (Nav2's ``approach`` action in physical form): the free distance ``d`` the disc of radius
+``robot_radius + stop_margin`` can travel along the commanded arc (curvature ``omega / v``) before it touches a
+point (:func:`free_distance_m`, exact for a circular or straight path), and the speed is limited to the
+largest ``v`` that stops within it after a reaction time ``t`` at the braking limit ``a``:
+``v t + v^2 / (2 a) <= d`` (:func:`stopping_speed_mps`).
+
 The frame changes of the points are loops compiled with numba (``@numba.njit(cache=True)``): they run on
 every scan and every control step, and at 200x real time (500 us per closed-loop step) the per-call overhead
 of their numpy array expressions counted. The trigonometry stays in numpy (its vectorised sin/cos/arctan2).
@@ -26,12 +32,20 @@ import numpy as np
 
 from iapf_planner.scan import scan_returns
 
-CLEAR, SLOWDOWN, STOP = "clear", "slowdown", "stop"
+CLEAR, SLOWDOWN, STOP, APPROACH = "clear", "slowdown", "stop", "approach"
+
+
+@dataclass(frozen=True)
+class StoppingBound:
+    """The braking limit (m/s^2) and the reaction time (s) of the stopping bound."""
+
+    decel_mps2: float
+    reaction_time_s: float
 
 
 @dataclass(frozen=True)
 class CollisionZones:
-    """Zone geometry (m, rad) and the activation threshold (points)."""
+    """Zone geometry (m, rad), the activation threshold (points) and the stopping bound (None: off)."""
 
     robot_radius_m: float
     stop_margin_m: float
@@ -39,6 +53,7 @@ class CollisionZones:
     slowdown_ratio: float
     half_angle_rad: float
     min_points: int
+    stopping: StoppingBound | None = None
 
     @property
     def stop_radius_m(self) -> float:
@@ -126,12 +141,65 @@ def zone_state(points_base: np.ndarray, zones: CollisionZones, direction: float)
     return CLEAR
 
 
+def stopping_speed_mps(free_m: float, decel_mps2: float, reaction_time_s: float) -> float:
+    """The largest speed ``v`` that stops within ``free_m`` at ``decel_mps2`` after ``reaction_time_s``
+    (``v t + v^2 / (2 a) <= d``); 0 for no free distance."""
+    if free_m <= 0.0:
+        return 0.0
+    t = reaction_time_s
+    return decel_mps2 * (math.sqrt(t * t + 2.0 * free_m / decel_mps2) - t)
+
+
+def free_distance_m(points_base: np.ndarray, radius_m: float, v_mps: float, omega_radps: float) -> float:
+    """Path length (m) the disc of ``radius_m`` travels along the arc of the twist (forward for ``v >= 0``,
+    backward otherwise) before it touches a base_link point; ``inf`` when it never does. A point inside the disc
+    now blocks travel toward it (0) and is ignored when it lies behind the direction of travel."""
+    points = np.ascontiguousarray(points_base, dtype=float).reshape(-1, 2)
+    direction = -1.0 if v_mps < 0.0 else 1.0
+    curvature = omega_radps / v_mps if v_mps else 0.0
+    return float(_free_distance(points, float(radius_m), direction, curvature))
+
+
+@numba.njit(cache=True)
+def _free_distance(points, radius, direction, curvature):
+    """:func:`free_distance_m` with travel along ``direction * x`` on a path of ``curvature`` (1/m, left > 0)."""
+    sign = 1.0 if curvature >= 0.0 else -1.0
+    kappa = abs(curvature)
+    best = np.inf
+    for i in range(len(points)):
+        x, y = direction * points[i, 0], sign * points[i, 1]
+        if x * x + y * y < radius * radius:
+            if x > 0.0:
+                return 0.0
+            continue
+        if kappa < 1e-9:
+            if abs(y) < radius and x > 0.0:
+                best = min(best, x - math.sqrt(radius * radius - y * y))
+            continue
+        path_radius = 1.0 / kappa
+        qx, qy = x, y - path_radius
+        rho = math.hypot(qx, qy)
+        if abs(rho - path_radius) >= radius:
+            continue
+        cosine = (rho * rho + path_radius * path_radius - radius * radius) / (2.0 * rho * path_radius)
+        half_angle = math.acos(min(1.0, max(-1.0, cosine)))
+        start = (math.atan2(qx, -qy) - half_angle) % (2.0 * math.pi)
+        best = min(best, start * path_radius)
+    return best
+
+
 def limit_twist(v_mps: float, omega_radps: float, points_base: np.ndarray,
                 zones: CollisionZones) -> tuple[float, float, str]:
-    """The twist after the zones, and the zone state for its direction of travel (ahead when v = 0)."""
+    """The twist after the zones and the stopping bound, and the state for its direction of travel (ahead when
+    v = 0): ``stop``, ``slowdown``, ``approach`` (the stopping bound lowered the speed) or ``clear``."""
     state = zone_state(points_base, zones, -1.0 if v_mps < 0.0 else 1.0)
     if state == STOP:
         return 0.0, omega_radps, state
     if state == SLOWDOWN:
-        return v_mps * zones.slowdown_ratio, omega_radps, state
+        v_mps *= zones.slowdown_ratio
+    if zones.stopping is not None and v_mps:
+        free_m = free_distance_m(points_base, zones.stop_radius_m, v_mps, omega_radps)
+        bound = stopping_speed_mps(free_m, zones.stopping.decel_mps2, zones.stopping.reaction_time_s)
+        if abs(v_mps) > bound:
+            return math.copysign(bound, v_mps), omega_radps, APPROACH if state == CLEAR else state
     return v_mps, omega_radps, state

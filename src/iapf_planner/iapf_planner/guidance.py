@@ -13,134 +13,20 @@ the real goal stays the target and the status says so.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Any, Mapping, Optional
+from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
-from iapf_common.parameters import ParameterSpec
 from iapf_planner.global_path import (FOUND, OUTSIDE_GRID, UNSOLVABLE, GlobalPath, GridGraph, ReplanPolicy,
                                       distance_to_polyline_m, plan_path, replan_reason, segments_clear)
 from iapf_planner.occupancy_grid import GridGeometry, GridLayers, OccupancyGrid, SiteMap, beam_endpoints
+from iapf_planner.params import GuidanceParams
 
 DIRECT = "direct"
 """Target = the real goal, in clear sight."""
 PATH = "path"
 """Target = a carrot on the global path."""
-
-GUIDANCE_PARAMETERS = [
-    ParameterSpec("guidance_enabled", False, "Global guidance (Section 7's IAPF + A* hybrid): attract the IAPF "
-                  "to a carrot on a global path over an occupancy grid of the scans when the goal is out of "
-                  "clear sight. Off = the paper's IAPF alone."),
-    ParameterSpec("guidance_use_map", False, "Seed the guidance grid with the site map on /map "
-                  "(nav_msgs/OccupancyGrid, as Nav2's static layer) when one arrives; the scans keep updating it. "
-                  "Off = the grid is built from the scans alone, unknown space optimistic."),
-    ParameterSpec("grid_origin_x_m", -5.0, "Occupancy grid: x of its lower-left corner in map.",
-                  min_value=-1e4, max_value=1e4),
-    ParameterSpec("grid_origin_y_m", -5.0, "Occupancy grid: y of its lower-left corner in map.",
-                  min_value=-1e4, max_value=1e4),
-    ParameterSpec("grid_width_m", 30.0, "Occupancy grid: extent along x.", min_value=1.0, max_value=500.0),
-    ParameterSpec("grid_height_m", 35.0, "Occupancy grid: extent along y.", min_value=1.0, max_value=500.0),
-    ParameterSpec("grid_resolution_m", 0.1, "Occupancy grid: cell size.", min_value=0.02, max_value=1.0),
-    ParameterSpec("grid_log_odds_hit", 0.85, "Log-odds added to the cell of a lidar return.",
-                  min_value=0.01, max_value=10.0),
-    ParameterSpec("grid_log_odds_miss", -0.4, "Log-odds added to each cell a beam crosses before its return.",
-                  min_value=-10.0, max_value=-0.01),
-    ParameterSpec("grid_log_odds_min", -2.0, "Lower clamp of the log-odds (bounds how long a freed cell takes "
-                  "to read occupied again).", min_value=-20.0, max_value=-0.01),
-    ParameterSpec("grid_log_odds_max", 3.5, "Upper clamp of the log-odds (bounds how long a moving obstacle's "
-                  "trace takes to clear).", min_value=0.01, max_value=20.0),
-    ParameterSpec("grid_occupied_log_odds", 0.6, "A cell is occupied above this log-odds.",
-                  min_value=0.01, max_value=20.0),
-    ParameterSpec("guidance_clearance_penalty", 10.0, "Extra cost factor of a cell at the robot radius from an "
-                  "obstacle, falling linearly to 0 at robot radius + S_m.", min_value=0.0, max_value=100.0),
-    ParameterSpec("guidance_unknown_penalty", 0.2, "Extra cost factor of an unknown cell (unknown space is "
-                  "traversable, a little dearer than known free space).", min_value=0.0, max_value=100.0),
-    ParameterSpec("guidance_lookahead_m", 2.0, "Carrot distance along the global path ahead of the robot's "
-                  "nearest path point.", min_value=0.2, max_value=20.0),
-    ParameterSpec("guidance_replan_period_s", 2.0, "Replan at least this often.", min_value=0.1, max_value=60.0),
-    ParameterSpec("guidance_min_replan_interval_s", 0.5, "No event-triggered replan (path blocked, goal moved, "
-                  "robot off the path) sooner than this after the previous one.", min_value=0.0, max_value=60.0),
-    ParameterSpec("guidance_goal_shift_m", 0.5, "Replan when the goal moved this far from the planned one.",
-                  min_value=0.01, max_value=100.0),
-    ParameterSpec("guidance_path_deviation_m", 1.5, "Replan when the robot is this far from the path.",
-                  min_value=0.1, max_value=100.0),
-    ParameterSpec("guidance_snap_distance_m", 0.6, "A start or goal in a lethal cell is moved to the nearest "
-                  "free cell within this distance.", min_value=0.0, max_value=10.0),
-]
-
-
-def _rule_occupied_threshold_inside_clamp(values: Mapping[str, Any]) -> Optional[str]:
-    if values["grid_occupied_log_odds"] >= values["grid_log_odds_max"]:
-        return (f"grid_occupied_log_odds ({values['grid_occupied_log_odds']}) must be below grid_log_odds_max "
-                f"({values['grid_log_odds_max']}): no cell could ever read occupied")
-    return None
-
-
-def _rule_min_interval_below_period(values: Mapping[str, Any]) -> Optional[str]:
-    if values["guidance_min_replan_interval_s"] > values["guidance_replan_period_s"]:
-        return (f"guidance_min_replan_interval_s ({values['guidance_min_replan_interval_s']}) must not exceed "
-                f"guidance_replan_period_s ({values['guidance_replan_period_s']})")
-    return None
-
-
-def _rule_lookahead_spans_cells(values: Mapping[str, Any]) -> Optional[str]:
-    if values["guidance_lookahead_m"] < 2.0 * values["grid_resolution_m"]:
-        return (f"guidance_lookahead_m ({values['guidance_lookahead_m']}) must be at least two cells "
-                f"(2 x grid_resolution_m = {2.0 * values['grid_resolution_m']})")
-    return None
-
-
-def _rule_grid_size(values: Mapping[str, Any]) -> Optional[str]:
-    cells = math.ceil(values["grid_width_m"] / values["grid_resolution_m"]) * math.ceil(
-        values["grid_height_m"] / values["grid_resolution_m"])
-    if cells > 4_000_000:
-        return f"the occupancy grid would have {cells} cells (limit 4e6): enlarge grid_resolution_m or shrink it"
-    return None
-
-
-GUIDANCE_RULES = [
-    _rule_occupied_threshold_inside_clamp,
-    _rule_min_interval_below_period,
-    _rule_lookahead_spans_cells,
-    _rule_grid_size,
-]
-
-
-@dataclass(frozen=True)
-class GuidanceParams:
-    """The validated guidance parameters (names as in :data:`GUIDANCE_PARAMETERS`)."""
-
-    guidance_enabled: bool
-    guidance_use_map: bool
-    grid_origin_x_m: float
-    grid_origin_y_m: float
-    grid_width_m: float
-    grid_height_m: float
-    grid_resolution_m: float
-    grid_log_odds_hit: float
-    grid_log_odds_miss: float
-    grid_log_odds_min: float
-    grid_log_odds_max: float
-    grid_occupied_log_odds: float
-    guidance_clearance_penalty: float
-    guidance_unknown_penalty: float
-    guidance_lookahead_m: float
-    guidance_replan_period_s: float
-    guidance_min_replan_interval_s: float
-    guidance_goal_shift_m: float
-    guidance_path_deviation_m: float
-    guidance_snap_distance_m: float
-
-    @classmethod
-    def from_values(cls, values: Mapping[str, Any]) -> "GuidanceParams":
-        """Pick the guidance names from a validated dict (the guidance rows alone or merged with the planner's)."""
-        names = [f.name for f in fields(cls)]
-        missing = [name for name in names if name not in values]
-        if missing:
-            raise ValueError(f"GuidanceParams.from_values: missing {missing}; pass the validated dict")
-        return cls(**{name: values[name] for name in names})
-
 
 @dataclass(frozen=True)
 class GuidanceResult:

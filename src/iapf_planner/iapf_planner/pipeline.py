@@ -21,8 +21,9 @@ from typing import Any, Callable
 import numpy as np
 
 from iapf_common.frames import compose
-from iapf_planner.collision_monitor import (CLEAR, STOP, CollisionZones, limit_twist, points_in_frame,
-                                            points_in_sector, raw_scan_points_base, relative_pose)
+from iapf_planner.collision_monitor import (CLEAR, STOP, CollisionZones, StoppingBound, limit_twist,
+                                            points_in_frame, points_in_sector, raw_scan_points_base,
+                                            relative_pose)
 from iapf_planner.guidance import GlobalGuidance, GuidanceResult
 from iapf_planner.occupancy_grid import SiteMap
 from iapf_planner.params import PlannerParams
@@ -165,8 +166,10 @@ class NavigationPipeline:
         self._make_planner = make_planner
         p = params
         self._laser_mount = (p.laser_x_m, p.laser_y_m, p.laser_yaw_rad)
+        stopping = (StoppingBound(p.robot.max_decel_mps2, p.stopping_reaction_time_s) if p.stopping_bound_enabled
+                    else None)
         self._zones = CollisionZones(p.robot_radius_m, p.stop_zone_margin_m, p.slowdown_zone_margin_m,
-                                     p.slowdown_ratio, p.zone_half_angle_rad, p.zone_min_points)
+                                     p.slowdown_ratio, p.zone_half_angle_rad, p.zone_min_points, stopping)
         self.rejections: dict[str, int] = {}
         self.last_rejection = ""
         self.clock_jumps = 0
@@ -426,5 +429,6 @@ class NavigationPipeline:
         output = self.planner.step(PlannerInput(
             t_s, estimate.xy, estimate.yaw_rad, estimate.velocity_xy, estimate.accel_xy,
             target_xy, target_velocity_xy, target_accel_xy,
-            self._points_xy + self._points_velocity_xy * age_s, self._points_velocity_xy, self._points_accel_xy))
+            self._points_xy + self._points_velocity_xy * age_s, self._points_velocity_xy, self._points_accel_xy,
+            mission_goal_xy=self.goal.xy))
         return output, guidance

@@ -19,7 +19,7 @@ from iapf_planner import fields
 from iapf_planner.local_minimum import LocalMinimumDetector
 from iapf_planner.obstacles import Obstacles, group_obstacles
 from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams
-from iapf_planner.twist_control import TwistController
+from iapf_planner.twist_control import SpeedRegulation, TwistController
 from iapf_planner.virtual_target import VirtualTarget
 
 __all__ = ["PLANNER_PARAMETERS", "PLANNER_RULES", "Planner", "PlannerInput", "PlannerOutput", "PlannerParams"]
@@ -40,6 +40,9 @@ class PlannerInput:
     obstacle_points_xy: np.ndarray
     obstacle_velocity_xy: Optional[np.ndarray] = None
     obstacle_accel_xy: Optional[np.ndarray] = None
+    mission_goal_xy: Optional[np.ndarray] = None
+    """The mission's goal when ``goal_xy`` is an intermediate target (the guidance carrot); the regulated speed
+    slows for it. None: ``goal_xy`` is the goal."""
 
 
 @dataclass(frozen=True)
@@ -92,9 +95,12 @@ class Planner:
         self._detector = LocalMinimumDetector(p.delta_f, p.delta_p_m, p.local_minimum_window_steps,
                                               p.local_minimum_progress_ratio, p.robot_speed_mps * p.control_period_s)
         self._virtual = VirtualTarget(p.rho0_m, p.S_m, p.obstacle_resolution_m)
+        regulation = (SpeedRegulation(p.min_regulated_speed_mps, p.proximity_slowdown_m, p.max_lateral_accel_mps2,
+                                      p.goal_approach_decel_mps2) if p.speed_mode == "regulated" else None)
         self._controller = TwistController(p.robot_speed_mps, p.heading_gain, p.turn_in_place_rad,
                                            p.max_turn_rate_radps, p.max_linear_accel_mps2,
-                                           p.max_angular_accel_radps2, p.control_period_s)
+                                           p.max_angular_accel_radps2, p.control_period_s,
+                                           p.max_linear_decel_mps2, regulation)
         self._last_step_t_s = None
         self._last_sample_t_s = None
 
@@ -148,6 +154,20 @@ class Planner:
                                                  p.rho0_m, p.S_m, p.obstacle_moving_speed_mps)
         return force_att, (f_rep3 + f_rep4 + f_motion).sum(axis=0)
 
+    def _regulation_inputs(self, robot_xy: np.ndarray, goal_xy: np.ndarray,
+                           inputs: PlannerInput) -> tuple[float, float]:
+        """Body clearance to the nearest obstacle point and distance to the mission goal (m), for the regulated
+        speed (not needed for the constant V_rob)."""
+        if self.params.speed_mode != "regulated":
+            return math.inf, math.inf
+        mission_goal = goal_xy if inputs.mission_goal_xy is None else _vector("mission_goal_xy",
+                                                                              inputs.mission_goal_xy)
+        goal_distance_m = float(np.hypot(*(mission_goal - robot_xy))) - self.params.goal_tolerance_m
+        points = np.asarray(inputs.obstacle_points_xy, dtype=float).reshape(-1, 2)
+        if len(points) == 0:
+            return math.inf, goal_distance_m
+        return float(np.min(np.hypot(*(points - robot_xy).T))) - self.params.robot_radius_m, goal_distance_m
+
     def step(self, inputs: PlannerInput) -> PlannerOutput:
         """One control period: group obstacles, pick the target, sum the forces, detect Eq 17, steer."""
         p = self.params
@@ -177,7 +197,8 @@ class Planner:
             self._virtual.reset()
             cmd_v, cmd_omega = self._controller.stop(dt_s)
         else:
-            cmd_v, cmd_omega = self._controller.follow(force_total, float(inputs.robot_yaw_rad), dt_s)
+            cmd_v, cmd_omega = self._controller.follow(force_total, float(inputs.robot_yaw_rad), dt_s,
+                                                       *self._regulation_inputs(robot_xy, goal_xy, inputs))
         return PlannerOutput(
             cmd_v_mps=cmd_v, cmd_omega_radps=cmd_omega,
             mode="reached" if reached else self._virtual.mode,

@@ -29,7 +29,7 @@ from iapf_common.frames import yaw_from_quaternion
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_planner.occupancy_grid import GridGeometry, SiteMap
-from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams
+from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams, with_profile
 from iapf_planner.pipeline import NavigationPipeline, PipelineResult, ScanReading
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -62,7 +62,7 @@ class PlannerNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__("iapf_planner", **node_kwargs)
-        self.values = declare_and_validate(self, PLANNER_PARAMETERS, PLANNER_RULES)
+        self.values = declare_and_validate(self, PLANNER_PARAMETERS, PLANNER_RULES, resolve=with_profile)
         self.pipeline = NavigationPipeline(PlannerParams.from_values(self.values))
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self.cmd_pub = self.create_publisher(Twist, "/cmd_vel", RELIABLE)

@@ -2,7 +2,8 @@
 
 The planner's Twist (v, omega) drives a unicycle whose physical limits are part of the simulation: the
 commanded speed and turn rate saturate at the robot's maxima and change at most by the acceleration limits
-per step (this is actuator physics, not parameter clamping). Within one fixed step the velocities are
+per step, the linear speed by the braking limit while it falls (this is actuator physics, not parameter
+clamping). Within one fixed step the velocities are
 constant and the pose follows the exact circular arc (straight line when omega = 0).
 """
 from __future__ import annotations
@@ -28,6 +29,8 @@ class RobotLimits:
     max_turn_rate_radps: float = 2.0
     max_accel_mps2: float = 1.0
     max_angular_accel_radps2: float = 4.0
+    max_decel_mps2: float = 1.0
+    """Braking: the limit while the speed's magnitude falls (``max_accel_mps2`` while it grows)."""
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
@@ -93,7 +96,8 @@ class UnicycleRobot:
         limits, state = self.limits, self.state
         v_target = min(max(v_cmd_mps, -limits.max_speed_mps), limits.max_speed_mps)
         omega_target = min(max(omega_cmd_radps, -limits.max_turn_rate_radps), limits.max_turn_rate_radps)
-        v = _toward(state.v_mps, v_target, limits.max_accel_mps2 * dt_s)
+        braking = abs(v_target) < abs(state.v_mps) or v_target * state.v_mps < 0.0
+        v = _toward(state.v_mps, v_target, (limits.max_decel_mps2 if braking else limits.max_accel_mps2) * dt_s)
         omega = _toward(state.omega_radps, omega_target, limits.max_angular_accel_radps2 * dt_s)
         x, y, yaw = arc_pose(state.x_m, state.y_m, state.yaw_rad, v, omega, dt_s)
         self.state = replace(state, x_m=x, y_m=y, yaw_rad=yaw, v_mps=v, omega_radps=omega,

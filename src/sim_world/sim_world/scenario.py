@@ -12,14 +12,16 @@ Every problem raises :class:`ScenarioError` naming the file and the key path, e.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 import yaml
 
+from iapf_common.parameters import ParameterError
 from iapf_common.paths import config_file
+from iapf_common.robot import DEFAULT_ROBOT, load_robot_values, robot_description
 
 from sim_world.geometry import Circle, Polygon, Shape, Wall, box, signed_area
 from sim_world.motion import BackAndForthMotion, CircleMotion, LinearMotion, Motion, StaticMotion
@@ -39,6 +41,16 @@ class RobotConfig:
     radius_m: float = 0.5
     limits: RobotLimits = field(default_factory=RobotLimits)
 
+    @classmethod
+    def from_description(cls, start_pose, robot_values: Mapping[str, Any]) -> "RobotConfig":
+        """The robot of a robot description (``robot.*`` values, :mod:`iapf_common.robot`) at ``start_pose``."""
+        robot = robot_description(robot_values)
+        limits = RobotLimits(max_speed_mps=robot.max_speed_mps, max_turn_rate_radps=robot.max_turn_rate_radps,
+                             max_accel_mps2=robot.max_accel_mps2,
+                             max_angular_accel_radps2=robot.max_angular_accel_radps2,
+                             max_decel_mps2=robot.max_decel_mps2)
+        return cls(tuple(float(v) for v in start_pose), robot.radius_m, limits)
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -53,14 +65,24 @@ class Scenario:
     goal_tolerance_m: float
     planner_overrides: dict[str, Any]
     source: Optional[Path] = None
+    robot_description: str = DEFAULT_ROBOT
+    """The robot description the world is made for (``config/robots/<name>.yaml``): the tools' default robot."""
 
     def make_robot(self) -> UnicycleRobot:
         x, y, yaw = self.robot.start_pose
         return UnicycleRobot(self.robot.radius_m, self.robot.limits, RobotState(x, y, yaw))
 
 
-ROBOT_DEFAULTS = {"radius_m": 0.5, "max_speed_mps": 1.0, "max_turn_rate_radps": 2.0,
-                  "max_accel_mps2": 1.0, "max_angular_accel_radps2": 4.0}
+def with_robot(scenario: Scenario, robot_values: Mapping[str, Any]) -> Scenario:
+    """``scenario`` with the robot of a robot description (``robot.*`` values) at its start pose; ScenarioError
+    when that body does not fit at the start."""
+    robot = RobotConfig.from_description(scenario.robot.start_pose, robot_values)
+    clearance = scenario.world.clearance(np.array(robot.start_pose[:2]), 0.0, robot.radius_m)
+    if clearance < 0.0:
+        raise ScenarioError(f"{scenario.name}: robot.start: a robot of radius {robot.radius_m} m at the start "
+                            f"overlaps an obstacle (clearance {clearance:.3f} m)")
+    return replace(scenario, robot=robot)
+
 DEFAULT_DT_S = 0.1
 DEFAULT_GOAL_TOLERANCE_M = 0.3
 
@@ -252,13 +274,15 @@ def _world(root: _Reader) -> World:
                  _bounds(world))
 
 
-def _robot(root: _Reader) -> RobotConfig:
+def _robot(root: _Reader) -> tuple[RobotConfig, str]:
     robot = root.child("robot")
-    robot.check_keys(["start"], list(ROBOT_DEFAULTS))
-    values = {key: robot.number(key, default=default, positive=True) for key, default in ROBOT_DEFAULTS.items()}
-    radius = values.pop("radius_m")
-    start = robot.vector("start", 3)
-    return RobotConfig((float(start[0]), float(start[1]), float(start[2])), radius, RobotLimits(**values))
+    robot.check_keys(["start"], ["description"])
+    name = robot.text("description", default=DEFAULT_ROBOT)
+    try:
+        values = load_robot_values(name)
+    except ParameterError as error:
+        robot.fail(str(error), "description")
+    return RobotConfig.from_description(robot.vector("start", 3), values), name
 
 
 def _planner_overrides(root: _Reader) -> dict[str, Any]:
@@ -289,7 +313,7 @@ def scenario_from_mapping(document: Mapping[str, Any], source: str = "<scenario>
     """Build a :class:`Scenario` from an already merged mapping (``base`` resolved)."""
     root = _Reader(document, "", source)
     root.check_keys(TOP_LEVEL_REQUIRED, TOP_LEVEL_OPTIONAL)
-    world, robot = _world(root), _robot(root)
+    world, (robot, robot_name) = _world(root), _robot(root)
     _check_placement(root, world, robot)
     return Scenario(
         name=root.text("name"),
@@ -301,6 +325,7 @@ def scenario_from_mapping(document: Mapping[str, Any], source: str = "<scenario>
         goal_tolerance_m=root.number("goal_tolerance_m", default=DEFAULT_GOAL_TOLERANCE_M, positive=True),
         planner_overrides=_planner_overrides(root),
         source=path,
+        robot_description=robot_name,
     )
 
 

@@ -7,7 +7,9 @@ and ``/sim/events`` (diagnostic_msgs/DiagnosticArray: ``sim_world/collision`` at
 the body clearance goes below 0, also with ``stop_on_collision:=false``; ``sim_world/episode`` at the end, with
 the summary). Moves the robot from the
 kinematics node's ``/joint_commands`` (wheel odometry of the drive wheels; ``/legs/body_twist`` when the
-wheels are locked in foot mode) or, with ``drive:=cmd_vel``, straight from ``/cmd_vel``.
+wheels are locked in foot mode) or, with ``drive:=cmd_vel``, straight from ``/cmd_vel``. The simulated
+footprint and limits are the ``robot.*`` parameters of the robot description (a ``config/robots/*.yaml`` given
+to every node; by default the one the scenario is made for).
 
 Pacing: a wall timer steps the world by ``step_s``; ``real_time_factor`` 0 steps as fast as the graph keeps
 up. With ``lockstep`` the clock holds whenever the planner's last step (its ``/iapf/status`` stamp) followed
@@ -44,11 +46,14 @@ from iapf_common.messages import header_stamp_ns, message_class
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_common.parameters import ParameterError
+from iapf_common.robot import ROBOT_PARAMETERS, load_robot_values
 from sim_world.markers import shape_primitives
 from sim_world.odometry import OdometryNoise, WheelOdometry
 from sim_world.params import SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
+
+SIM_WORLD_DEFAULTS = {spec.name: spec.default for spec in SIM_WORLD_PARAMETERS}
 from sim_world.runner import episode_outcome
-from sim_world.scenario import ScenarioError, load_scenario, resolve_scenario_path
+from sim_world.scenario import ScenarioError, load_scenario, resolve_scenario_path, with_robot
 from sim_world.site_map import site_map
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -93,11 +98,12 @@ class SimWorldNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__("sim_world", **node_kwargs)
-        self.values = values = declare_and_validate(self, SIM_WORLD_PARAMETERS, SIM_WORLD_RULES)
+        self.values = values = declare_and_validate(self, SIM_WORLD_PARAMETERS + ROBOT_PARAMETERS, SIM_WORLD_RULES,
+                                                    resolve=self._load_scenario)
         try:
-            self.scenario = load_scenario(resolve_scenario_path(values["scenario"]))
-        except (FileNotFoundError, ScenarioError) as error:
-            raise ParameterError(f"invalid parameters:\n  scenario: {error}") from error
+            self.scenario = with_robot(self.scenario, values)
+        except ScenarioError as error:
+            raise ParameterError(f"invalid parameters:\n  robot: {error}") from error
         self.world = self.scenario.world
         self.robot = self.scenario.make_robot()
         self.odometry = WheelOdometry(self.robot.state.pose, OdometryNoise(
@@ -133,6 +139,17 @@ class SimWorldNode(Node):
         self._subscribe_lockstep_sensors()
         self.get_logger().info(f"scenario {self.scenario.name!r}, drive {values['drive']}, "
                                f"step {values['step_s']} s, real_time_factor {rtf or 'max'}")
+
+    def _load_scenario(self, given):
+        """Load the scenario named in the given values; the robot description it is made for gives the
+        ``robot.*`` defaults (a robot file given to the node, as the launcher does, wins)."""
+        name = given.get("scenario", SIM_WORLD_DEFAULTS["scenario"])
+        try:
+            self.scenario = load_scenario(resolve_scenario_path(name))
+            robot_values = load_robot_values(self.scenario.robot_description)
+        except (FileNotFoundError, ScenarioError, ParameterError) as error:
+            raise ParameterError(f"invalid parameters:\n  scenario: {error}") from error
+        return {**robot_values, **given}
 
     def _create_interfaces(self) -> None:
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", RELIABLE)

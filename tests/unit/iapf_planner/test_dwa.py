@@ -96,7 +96,7 @@ def test_reached_goal_brakes_to_zero():
 
 
 def test_step_takes_planner_input_and_drops_non_finite_points():
-    dwa = DwaPlanner(DwaParams.from_values({}), DwaLimits.from_planner_params(default_params()))
+    dwa = DwaPlanner(DwaParams.from_values({}), DwaLimits.from_planner_params(default_params(profile="paper")))
     points = np.array([[np.nan, 0.0], [3.0, 3.0]])
     out = dwa.step(PlannerInput(0.0, np.zeros(2), 0.0, np.zeros(2), np.zeros(2), np.array([5.0, 0.0]),
                                 np.zeros(2), np.zeros(2), points))

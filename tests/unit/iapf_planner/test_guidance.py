@@ -10,12 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from iapf_common.parameters import ParameterError, validate
+from iapf_common.parameters import ParameterError
 from iapf_planner.global_path import OUTSIDE_GRID, UNSOLVABLE, distance_to_polyline_m, plan_path
-from iapf_planner.guidance import (DIRECT, GUIDANCE_PARAMETERS, GUIDANCE_RULES, PATH, GlobalGuidance,
-                                   GuidanceParams, carrot, select_target)
+from iapf_planner.guidance import DIRECT, PATH, GlobalGuidance, carrot, select_target
 from iapf_planner.occupancy_grid import GridGeometry, GridLayers, SiteMap
-from iapf_planner.params import default_params
+from iapf_planner.params import GuidanceParams, default_params
 from iapf_planner.planner import Planner, PlannerInput
 from sim_world.geometry import Geometry, Wall
 
@@ -24,7 +23,7 @@ RES_M = 0.1
 
 
 def guidance_params(**overrides):
-    return GuidanceParams.from_values(validate(GUIDANCE_PARAMETERS, overrides, GUIDANCE_RULES))
+    return default_params(**{"profile": "paper", **overrides}).guidance
 
 
 def layers_with_wall():
@@ -46,8 +45,6 @@ def test_defaults_validate_and_rules_reject_inconsistent_values():
         guidance_params(grid_width_m=500.0, grid_height_m=500.0, grid_resolution_m=0.02)
     with pytest.raises(ValueError, match="missing"):
         GuidanceParams.from_values({"guidance_enabled": True})
-    merged = {**validate(GUIDANCE_PARAMETERS, {}, GUIDANCE_RULES), "S_m": 1.0}
-    assert GuidanceParams.from_values(merged) == params
 
 
 def test_goal_in_clear_sight_is_the_target():
@@ -136,7 +133,7 @@ def deep_u_trap():
 
 def run_point_robot(geometry, start, goal, guided, t_max_s):
     """Returns (reached, time, smallest wall distance, guidance modes seen)."""
-    params = default_params()
+    params = default_params(profile="paper")
     planner = Planner(params)
     guidance = GlobalGuidance(guidance_params(grid_origin_x_m=-3.0, grid_origin_y_m=-8.0, grid_width_m=20.0,
                                               grid_height_m=16.0), params.robot_radius_m, params.S_m)

@@ -25,14 +25,14 @@ def feed(pipeline, t_s, robot_xy=(0.0, 0.0), goal_xy=(5.0, 0.0), scan=True, wall
 
 
 def test_nothing_moves_before_every_sensor_has_reported():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     result = pipeline.step(0.0)
     assert result.output is None and (result.cmd_v_mps, result.cmd_omega_radps) == (0.0, 0.0)
     assert set(result.faults) == {"no scan yet", "no pose yet", "no odom yet"}
 
 
 def test_fresh_data_drives_toward_the_goal_and_a_stale_scan_stops_the_robot():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     for k in range(5):
         feed(pipeline, 0.1 * k)
         result = pipeline.step(0.1 * k)
@@ -44,7 +44,7 @@ def test_fresh_data_drives_toward_the_goal_and_a_stale_scan_stops_the_robot():
 
 
 def test_scan_points_are_placed_in_the_map_frame():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     feed(pipeline, 0.0, robot_xy=(10.0, 3.0), wall_x_m=12.0)
     result = pipeline.step(0.0)
     assert result.output is not None
@@ -55,7 +55,7 @@ def test_scan_points_are_placed_in_the_map_frame():
 
 
 def test_a_clock_jumping_back_is_reported():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     feed(pipeline, 10.0)
     assert any("future" in fault for fault in pipeline.faults(5.0))
 
@@ -98,7 +98,7 @@ def drive(pipeline, t0_s, steps, scan=None, **feed_kwargs):
     (ScanReading(0.0, np.ones(360), 0.0, np.deg2rad(1.0), 5.0, 0.15), "range_min"),
 ])
 def test_malformed_scans_are_rejected_reported_and_hold_the_robot(scan, reason):
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     drive(pipeline, 0.0, 5)
     assert reason in pipeline.on_scan(scan)
     result = pipeline.step(0.4)
@@ -109,7 +109,7 @@ def test_malformed_scans_are_rejected_reported_and_hold_the_robot(scan, reason):
 
 
 def test_a_consistent_negative_increment_is_an_upside_down_laser():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     feed(pipeline, 0.0, scan=False)
     ranges = np.full(360, np.inf)
     ranges[90] = 2.0  # beam 90 of a clockwise scan from 0: bearing -90 deg
@@ -118,7 +118,7 @@ def test_a_consistent_negative_increment_is_an_upside_down_laser():
 
 
 def test_a_stale_scan_zeroes_the_twist_at_once_without_a_ramp():
-    pipeline = NavigationPipeline(default_params(scan_timeout_s=0.5, max_linear_accel_mps2=0.1))
+    pipeline = NavigationPipeline(default_params(profile="paper", scan_timeout_s=0.5, max_linear_accel_mps2=0.1))
     moving = drive(pipeline, 0.0, 40)[-1]
     assert moving.cmd_v_mps == pytest.approx(0.2)
     last_scan_t_s = 3.9
@@ -132,7 +132,7 @@ def test_a_stale_scan_zeroes_the_twist_at_once_without_a_ramp():
 
 
 def test_stop_zone_zeroes_v_but_keeps_the_turn_and_slowdown_scales_v():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     result = drive(pipeline, 0.0, 20, scan=lambda t_s: post_scan(t_s, 3.0))[-1]
     assert result.collision_monitor == "clear" and result.cmd_v_mps > 0.1
     stop = drive(pipeline, 2.0, 1, scan=lambda t_s: post_scan(t_s, 0.55, bearing_deg=30))[-1]
@@ -144,7 +144,7 @@ def test_stop_zone_zeroes_v_but_keeps_the_turn_and_slowdown_scales_v():
 
 
 def test_monitor_points_follow_the_odometry_between_scans():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     feed(pipeline, 0.0, scan=False)
     pipeline.on_scan(post_scan(0.0, 1.0, beams=1))
     pipeline.on_odometry(0.1, (0.3, 0.0), 0.0, 0.2)
@@ -152,7 +152,7 @@ def test_monitor_points_follow_the_odometry_between_scans():
 
 
 def test_a_goal_inside_an_obstacle_fails_and_holds_the_robot():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     result = drive(pipeline, 0.0, 5, goal_xy=(2.0, 0.0), wall_x_m=2.2)[-1]
     assert result.status.startswith("failed: goal inside an obstacle") and result.mode == "failed"
     assert (result.cmd_v_mps, result.cmd_omega_radps) == (0.0, 0.0)
@@ -160,7 +160,7 @@ def test_a_goal_inside_an_obstacle_fails_and_holds_the_robot():
 
 
 def test_no_progress_runs_bounded_recoveries_then_fails():
-    params = default_params(movement_time_allowance_s=3.0, max_recoveries=2, backoff_distance_m=0.2)
+    params = default_params(profile="paper", movement_time_allowance_s=3.0, max_recoveries=2, backoff_distance_m=0.2)
     pipeline = NavigationPipeline(params)
     results = drive(pipeline, 0.0, 200)  # the odometry never moves: every recovery is in vain
     statuses = [r.status for r in results]
@@ -175,7 +175,7 @@ def test_no_progress_runs_bounded_recoveries_then_fails():
 
 
 def test_a_clock_jumping_back_clears_the_history_and_holds_until_fresh_data():
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     assert drive(pipeline, 0.0, 30)[-1].cmd_v_mps > 0.1
     jumped = pipeline.step(1.0)
     assert jumped.cmd_v_mps == 0.0 and "clock jumped back" in jumped.faults[0] and pipeline.clock_jumps == 1
@@ -196,7 +196,7 @@ def test_a_clock_jumping_back_clears_the_history_and_holds_until_fresh_data():
     (lambda p: p.on_tag1_fix(0.5, (np.inf, 1.0)), "tag1"),
 ])
 def test_non_finite_or_invalid_readings_are_dropped_and_counted(call, source):
-    pipeline = NavigationPipeline(default_params())
+    pipeline = NavigationPipeline(default_params(profile="paper"))
     drive(pipeline, 0.0, 5)
     call(pipeline)
     assert pipeline.rejections == {source: 1} and pipeline.last_rejection.startswith(source)

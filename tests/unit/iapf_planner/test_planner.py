@@ -24,7 +24,7 @@ def planner_input(robot_xy, goal_xy, points, yaw=0.0, robot_velocity=(0.0, 0.0),
 
 def run_point_robot(algorithm, start, goal, obstacles, t_max_s=200.0):
     """Returns (reached, final position, smallest obstacle distance, modes seen)."""
-    params = default_params(algorithm=algorithm)
+    params = default_params(profile="paper", algorithm=algorithm)
     planner = Planner(params)
     x, goal, obstacles = np.array(start, float), np.array(goal, float), np.asarray(obstacles, float)
     yaw = math.atan2(goal[1] - x[1], goal[0] - x[0])
@@ -80,7 +80,7 @@ def test_dynamic_5_4_in_the_point_model_iapf_is_about_as_long_as_apf_not_31_perc
     the paper's -31.25 %; the README states the deviation (the closed loop with sensors: +6 %)."""
     lengths = {}
     for algorithm in ("apf", "iapf"):
-        params = default_params(algorithm=algorithm)
+        params = default_params(profile="paper", algorithm=algorithm)
         planner, x, yaw, velocity, length_m = Planner(params), np.array([1.0, 1.0]), math.pi / 4, np.zeros(2), 0.0
         for k in range(4000):
             t_s = k * DT_S
@@ -98,7 +98,7 @@ def test_dynamic_5_4_in_the_point_model_iapf_is_about_as_long_as_apf_not_31_perc
 
 
 def test_apf_never_uses_a_virtual_target_or_motion_terms():
-    planner = Planner(default_params(algorithm="apf"))
+    planner = Planner(default_params(profile="paper", algorithm="apf"))
     out = planner.step(planner_input((0.0, 0.0), (5.0, 0.0), [(1.0, 0.5)], goal_velocity=(0.5, 0.0),
                                      obstacle_velocity=np.array([[-1.0, 0.0]])))
     np.testing.assert_allclose(out.force_att_xy, [200.0 * 5.0, 0.0])
@@ -108,7 +108,7 @@ def test_apf_never_uses_a_virtual_target_or_motion_terms():
 
 
 def test_iapf_adds_goal_and_obstacle_motion_terms():
-    planner = Planner(default_params())
+    planner = Planner(default_params(profile="paper"))
     still = planner.step(planner_input((0.0, 0.0), (5.0, 0.0), [(1.0, 0.0)]))
     planner.reset()
     moving = planner.step(planner_input((0.0, 0.0), (5.0, 0.0), [(1.0, 0.0)], goal_velocity=(0.0, 0.1),
@@ -118,13 +118,13 @@ def test_iapf_adds_goal_and_obstacle_motion_terms():
 
 
 def test_reaching_the_goal_stops_the_robot():
-    planner = Planner(default_params())
+    planner = Planner(default_params(profile="paper"))
     out = planner.step(planner_input((4.95, 0.03), (5.0, 0.0), np.zeros((0, 2))))
     assert out.mode == "reached" and out.cmd_v_mps == 0.0 and out.cmd_omega_radps == 0.0
 
 
 def test_free_space_drives_toward_the_goal():
-    planner = Planner(default_params())
+    planner = Planner(default_params(profile="paper"))
     for k in range(5):
         out = planner.step(planner_input((0.0, 0.0), (5.0, 0.0), np.zeros((0, 2)), t_s=0.1 * k))
     assert out.mode == "goal" and out.cmd_v_mps == pytest.approx(0.2) and out.cmd_omega_radps == 0.0
@@ -132,7 +132,7 @@ def test_free_space_drives_toward_the_goal():
 
 
 def test_steps_between_control_periods_limit_acceleration_by_elapsed_time():
-    planner = Planner(default_params(max_linear_accel_mps2=1.0))
+    planner = Planner(default_params(profile="paper", max_linear_accel_mps2=1.0))
     planner.step(planner_input((0.0, 0.0), (5.0, 0.0), np.zeros((0, 2)), t_s=0.0))
     out = planner.step(planner_input((0.0, 0.0), (5.0, 0.0), np.zeros((0, 2)), t_s=0.05))
     assert out.cmd_v_mps == pytest.approx(0.1 + 0.05)
@@ -141,7 +141,7 @@ def test_steps_between_control_periods_limit_acceleration_by_elapsed_time():
 
 
 def test_non_finite_points_are_ignored():
-    planner = Planner(default_params())
+    planner = Planner(default_params(profile="paper"))
     clean = planner.step(planner_input((0.0, 0.0), (5.0, 0.0), [(1.0, 0.5)]))
     planner.reset()
     dirty = planner.step(planner_input((0.0, 0.0), (5.0, 0.0), [(1.0, 0.5), (np.nan, 1.0), (np.inf, 0.0)]))
@@ -162,7 +162,7 @@ def test_bad_inputs_raise_clear_errors(change, message):
                   goal_accel_xy=np.zeros(2), obstacle_points_xy=np.array([[1.0, 0.0]]))
     values.update(change)
     with pytest.raises(ValueError, match=message):
-        Planner(default_params()).step(PlannerInput(**values))
+        Planner(default_params(profile="paper")).step(PlannerInput(**values))
 
 
 def dense_u_trap(count=1440):
@@ -183,7 +183,7 @@ def test_walking_into_a_dense_1440_point_u_trap_ends_in_the_virtual_target_mode_
     velocity = np.zeros_like(points)
     velocity[:60] = (0.3, 0.0)
     for algorithm in ("apf", "iapf"):
-        planner, x = Planner(default_params(algorithm=algorithm)), np.zeros(2)
+        planner, x = Planner(default_params(profile="paper", algorithm=algorithm)), np.zeros(2)
         for k in range(3000):
             out = planner.step(planner_input(x, (10.0, 0.0), points, obstacle_velocity=velocity, t_s=k * DT_S))
             if out.mode == "virtual_trap" or (algorithm == "apf" and k == 1500):

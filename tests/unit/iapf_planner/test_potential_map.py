@@ -10,7 +10,7 @@ from iapf_planner.potential_map import potential_map
 
 @pytest.mark.parametrize("algorithm", ["apf", "iapf"])
 def test_the_force_the_planner_applies_is_minus_the_gradient_of_the_map(algorithm):
-    params = default_params(algorithm=algorithm)
+    params = default_params(profile="paper", algorithm=algorithm)
     goal, post = np.array([6.0, 0.0]), np.array([[2.0, 0.6]])
     robot = np.array([1.0, 0.1])
     h = 1e-5
@@ -23,7 +23,7 @@ def test_the_force_the_planner_applies_is_minus_the_gradient_of_the_map(algorith
 
 
 def test_map_shape_and_minimum_at_the_goal_without_obstacles():
-    params = default_params()
+    params = default_params(profile="paper")
     xs = np.linspace(-2.0, 2.0, 21)
     grid = np.stack(np.meshgrid(xs, xs), axis=-1)
     u = potential_map(grid, (0.0, 0.0), np.zeros((0, 2)), params)

@@ -113,7 +113,7 @@ def test_points_near_an_accelerating_tag_reach_the_planner_with_its_acceleration
         planners.append(RecordingPlanner(params))
         return planners[-1]
 
-    pipeline = NavigationPipeline(default_params(tracker_gate_m=0.01), make_planner)
+    pipeline = NavigationPipeline(default_params(profile="paper", tracker_gate_m=0.01), make_planner)
     angles_rad = np.deg2rad(np.arange(0.0, 360.0, 0.5))
     start_xy, start_velocity, accel = np.array([2.0, -1.5]), np.array([0.0, 0.1]), np.array([0.0, 0.4])
     for k in range(31):
