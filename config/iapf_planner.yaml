@@ -47,6 +47,10 @@ iapf_planner:
     # Goal-distance factor of the IAPF repulsion: 'power' = the paper's rho_g^n (Eq 11), 'saturated' = (min(rho_g,
     # d0)/d0)^n (classic repulsion beyond d0, vanishing at the goal). [one of power|saturated]
     distance_factor: "saturated"
+    # Narrow passages (threat.py): an obstacle beside the path to the attraction target, farther from it than the
+    # passage allows (at most S), repels only sideways; an obstacle on the path repels in full. Off = Eq 12 summed
+    # over every obstacle (the paper).
+    threat_weighting: true
     # Linear speed: 'constant' = the paper's V_rob along the resultant force (times cos of the heading error);
     # 'regulated' = up to robot_speed_mps, slowed by obstacle proximity, curvature and the goal approach (Nav2
     # regulated pure pursuit). [one of constant|regulated]
@@ -62,6 +66,9 @@ iapf_planner:
     # proximity_slowdown_m: 0.5
     # Regulated speed: curvature limit, v * |omega| at most this. [min 0.01, max 50] Derived: robot.max_accel_mps2.
     # max_lateral_accel_mps2: 1.0
+    # Regulated speed: near the goal the speed allows stopping at it at this deceleration, v <= sqrt(2 a d_goal).
+    # [min 0.01, max 50] Derived: 0.5 x robot.max_decel_mps2.
+    # goal_approach_decel_mps2: 0.5
     # Eq 17 force threshold, relative: local minimum when |F_att + F_rep| <= delta_f * |F_att| (Table 1). [min 0,
     # max 1]
     delta_f: 0.02
@@ -91,6 +98,8 @@ iapf_planner:
     # max_turn_rate_radps: 2.0
     # Linear acceleration limit of the commanded twist. [min 0.01, max 50] Derived: robot.max_accel_mps2.
     # max_linear_accel_mps2: 1.0
+    # Linear deceleration limit of the commanded twist (braking). [min 0.01, max 50] Derived: robot.max_decel_mps2.
+    # max_linear_decel_mps2: 1.0
     # Angular acceleration limit of the commanded twist. [min 0.01, max 500] Derived:
     # robot.max_angular_accel_radps2.
     # max_angular_accel_radps2: 4.0

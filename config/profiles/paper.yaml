@@ -20,6 +20,7 @@ iapf_planner:
     delta_p_m: 0.01
     # "The robot moves at V_rob along the resultant force" (Table 1: 0.2 m/s; the arena scenarios set 0.5 m/s).
     speed_mode: "constant"
+    threat_weighting: false
     robot_speed_mps: 0.2
     # This implementation's choices for the paper's robot, as fixed numbers.
     obstacle_resolution_m: 0.5

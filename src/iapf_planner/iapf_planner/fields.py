@@ -111,7 +111,7 @@ def iapf_repulsive_forces(x: np.ndarray, obstacles: np.ndarray, goal: np.ndarray
 
     ``F_rep3 = k_rx (1/rho - 1/rho0) / rho^2 * g(rho_g) * n_OR`` (away from the obstacle),
     ``F_rep4 = 1/2 k_rx (1/rho - 1/rho0)^2 * g'(rho_g) * n_RG`` (toward the goal); with the paper's
-    ``g = rho_g^n``, ``g' = n rho_g^(n-1)``.
+    ``g = rho_g^n``, ``g' = n rho_g^(n-1)``. ``rho0_m`` is a scalar or one range per obstacle (M,).
     """
     _, rho, unit_or = _offsets(x, obstacles)
     delta_g, rho_g = _goal_offset(x, goal)

@@ -138,6 +138,10 @@ class PlannerParams:
     distance_factor: str = parameter("saturated", "Goal-distance factor of the IAPF repulsion: 'power' = the "
                                      "paper's rho_g^n (Eq 11), 'saturated' = (min(rho_g, d0)/d0)^n (classic "
                                      "repulsion beyond d0, vanishing at the goal).", choices=("power", "saturated"))
+    threat_weighting: bool = parameter(True, "Narrow passages (threat.py): an obstacle beside the path to the "
+                                       "attraction target, farther from it than the passage allows (at most S), "
+                                       "repels only sideways; an obstacle on the path repels in full. Off = Eq 12 "
+                                       "summed over every obstacle (the paper).")
     speed_mode: str = parameter("regulated", "Linear speed: 'constant' = the paper's V_rob along the resultant "
                                 "force (times cos of the heading error); 'regulated' = up to robot_speed_mps, "
                                 "slowed by obstacle proximity, curvature and the goal approach (Nav2 regulated "

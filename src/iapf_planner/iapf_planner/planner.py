@@ -19,6 +19,7 @@ from iapf_planner import fields
 from iapf_planner.local_minimum import LocalMinimumDetector
 from iapf_planner.obstacles import Obstacles, group_obstacles
 from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams
+from iapf_planner.threat import influence_ranges, threat_weights, weighted_repulsion
 from iapf_planner.twist_control import SpeedRegulation, TwistController
 from iapf_planner.virtual_target import VirtualTarget
 
@@ -147,8 +148,14 @@ class Planner:
             force_att = force_att + fields.goal_motion_force(robot_velocity, robot_accel, goal_velocity,
                                                              motion["goal_accel_xy"], p.k_av, p.k_aa)
         saturation_m = p.d0_m if p.distance_factor == "saturated" else None
-        f_rep3, f_rep4 = fields.iapf_repulsive_forces(robot_xy, obstacles.xy, goal_xy, p.k_rx, p.rho0_m, p.n,
+        influence_m = p.rho0_m
+        if p.threat_weighting:
+            weights, half_width_m = threat_weights(robot_xy, target_xy, obstacles.xy, p.robot_radius_m, p.S_m)
+            influence_m = influence_ranges(weights, half_width_m, p.rho0_m)
+        f_rep3, f_rep4 = fields.iapf_repulsive_forces(robot_xy, obstacles.xy, goal_xy, p.k_rx, influence_m, p.n,
                                                       saturation_m)
+        if p.threat_weighting:
+            f_rep3 = weighted_repulsion(f_rep3, weights, robot_xy, target_xy)
         f_motion = fields.moving_obstacle_forces(robot_xy, robot_velocity, robot_accel, obstacles.xy,
                                                  obstacles.velocity_xy, obstacles.accel_xy, p.k_rv, p.k_ra,
                                                  p.rho0_m, p.S_m, p.obstacle_moving_speed_mps)

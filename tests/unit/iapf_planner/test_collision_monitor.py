@@ -4,8 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from iapf_planner.collision_monitor import (CLEAR, SLOWDOWN, STOP, CollisionZones, limit_twist, points_in_frame,
-                                            points_in_sector, raw_scan_points_base, relative_pose,
+from iapf_planner.collision_monitor import (APPROACH, CLEAR, SLOWDOWN, STOP, CollisionZones, StoppingBound,
+                                            free_distance_m, limit_twist, points_in_frame, points_in_sector,
+                                            raw_scan_points_base, relative_pose, stopping_speed_mps,
                                             transform_points, zone_state)
 
 ZONES = CollisionZones(robot_radius_m=0.5, stop_margin_m=0.1, slowdown_margin_m=0.3, slowdown_ratio=0.5,
@@ -67,3 +68,32 @@ def test_frames_round_trip():
     np.testing.assert_allclose(points_in_frame(pose, transform_points(pose, points)), points, atol=1e-12)
     np.testing.assert_allclose(relative_pose((1.0, 1.0, math.pi / 2), (1.0, 2.0, math.pi)), [1.0, 0.0, math.pi / 2],
                                atol=1e-12)
+
+
+@pytest.mark.parametrize("decel_mps2, reaction_s, speed_mps", [(1.0, 0.0, 1.0), (1.0, 0.3, 2.0), (3.0, 0.3, 2.0),
+                                                                (0.5, 0.5, 0.4), (8.0, 0.1, 5.0)])
+def test_the_stopping_bound_stops_within_the_free_distance(decel_mps2, reaction_s, speed_mps):
+    """At the bound speed for a free distance d, reacting for t and braking at a covers exactly d; any faster
+    speed covers more (the bound is the largest safe speed)."""
+    stopping = StoppingBound(decel_mps2, reaction_s)
+    distance_m = speed_mps * reaction_s + speed_mps**2 / (2.0 * decel_mps2)
+    assert stopping_speed_mps(distance_m, decel_mps2, reaction_s) == pytest.approx(speed_mps)
+    zones = CollisionZones(0.3, 0.05, 0.05, 1.0, math.pi / 2, 1, stopping)
+    post = np.array([[distance_m + 0.35, 0.0]])   # the disc of 0.35 m touches it after distance_m
+    v, omega, state = limit_twist(speed_mps * 1.5, 0.0, post, zones)
+    assert v == pytest.approx(speed_mps) and state == APPROACH
+    assert limit_twist(speed_mps * 0.9, 0.2, post, zones)[0] == speed_mps * 0.9
+    assert stopping_speed_mps(0.0, decel_mps2, reaction_s) == 0.0
+
+
+def test_the_free_distance_follows_the_commanded_arc():
+    """A post on the left of the straight line is hit only when turning left into it, after the exact arc."""
+    post = np.array([[2.0, 2.0]])
+    assert free_distance_m(post, 0.5, 1.0, 0.0) == math.inf
+    path_radius = 2.0
+    expected = (math.pi / 2 - 2.0 * math.asin(0.5 / (2.0 * path_radius))) * path_radius
+    assert free_distance_m(post, 0.5, 1.0, 1.0 / path_radius) == pytest.approx(expected)
+    assert free_distance_m(post * [1.0, -1.0], 0.5, 1.0, -1.0 / path_radius) == pytest.approx(expected)
+    assert free_distance_m(post * [-1.0, 1.0], 0.5, -1.0, -1.0 / path_radius) == pytest.approx(expected)
+    touching = np.array([[0.4, 0.0], [-0.4, 0.0]])
+    assert free_distance_m(touching[:1], 0.5, 1.0, 0.0) == 0.0 and free_distance_m(touching[1:], 0.5, 1.0, 0.0) == math.inf

@@ -1,0 +1,78 @@
+"""Threat weighting: the repulsion must not close a passage the robot's path needs (narrow passages).
+
+Not in Tang et al. (Sensors 2024). Summing Eq 12 over every obstacle within rho0 pushes the robot back from
+any gap narrower than about 2 rho0: the obstacles on both sides of the gap ahead have repulsions whose lateral
+parts cancel and whose backward parts add up, against an attraction bounded by ``k_ax d0`` (Eq 10). The robot
+then hovers in front of a gap it fits through (measured: a 0.3 m robot in 0.75 m gaps between thin cylinders).
+
+The remedy weights each obstacle by how it threatens the path the robot is about to take, the segment from the
+robot to its attraction target (the goal, the virtual target, or the guidance carrot):
+
+* the passage half-width ``h``: along the segment, half the sum of the nearest lateral offsets of the
+  obstacles on the left and on the right of it (``inf`` when one side is empty);
+* the threat corridor half-width ``c = min(S, h)``: an obstacle within S of the path threatens (the paper's
+  safety distance, kept in open space), but never one farther out than the passage allows;
+* an obstacle's weight ``w`` falls linearly from 1 at distance ``r`` (robot radius: the body would touch it)
+  from the segment to 0 at ``c``;
+* its influence range is the passage's: ``rho0_i = h + w (rho0 - h)`` when ``h < rho0`` (else rho0), so that
+  in a passage the robot on its centre line feels no push from its sides and one off the centre line a push
+  back toward it that grows from zero with the offset (a unicycle can then hold its heading along the gap: with
+  the full rho0 the sideways push near the sides is many times the attraction ``k_ax d0`` and turns the robot
+  across the gap);
+* its repulsion (Eq 12 with ``rho0_i``) keeps its lateral part in full and ``w`` of its part along the path:
+  ``F' = F - (1 - w) (F . u) u`` with ``u`` the unit path direction.
+
+So an obstacle beside the path only pushes sideways (keeping the robot centred in a gap, where the lateral
+pushes of both sides balance), and an obstacle on the path repels in full. The field is no longer the exact
+gradient of a potential off the path; the paper's reading applies again when every obstacle is within
+``r`` of the path or farther than rho0. Evidence and the alternatives tried: README.md, "Narrow passages".
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def threat_weights(robot_xy: np.ndarray, target_xy: np.ndarray, obstacles_xy: np.ndarray, radius_m: float,
+                   safety_m: float) -> tuple[np.ndarray, float]:
+    """Weights in [0, 1] (M,) of the obstacles (M, 2) for the path robot -> target, and the passage half-width
+    ``h`` (m, ``inf`` outside a passage); see the module docstring."""
+    obstacles = np.asarray(obstacles_xy, dtype=float).reshape(-1, 2)
+    offset = np.asarray(target_xy, dtype=float) - np.asarray(robot_xy, dtype=float)
+    length_m = float(np.hypot(*offset))
+    if len(obstacles) == 0 or length_m == 0.0:
+        return np.ones(len(obstacles)), math.inf
+    along_unit = offset / length_m
+    relative = obstacles - np.asarray(robot_xy, dtype=float)
+    along = relative @ along_unit
+    lateral = relative @ np.array([-along_unit[1], along_unit[0]])
+    beside = (along >= 0.0) & (along <= length_m)
+    distance = np.where(beside, np.abs(lateral),
+                        np.hypot(np.maximum(0.0, np.maximum(-along, along - length_m)), lateral))
+    left = lateral[beside & (lateral > 0.0)]
+    right = -lateral[beside & (lateral < 0.0)]
+    half_width = 0.5 * (left.min() + right.min()) if len(left) and len(right) else math.inf
+    corridor = min(safety_m, half_width)
+    if corridor <= radius_m:
+        return (distance <= radius_m).astype(float), half_width
+    return np.clip((corridor - distance) / (corridor - radius_m), 0.0, 1.0), half_width
+
+
+def influence_ranges(weights: np.ndarray, half_width_m: float, rho0_m: float) -> np.ndarray:
+    """Per-obstacle influence range ``h + w (rho0 - h)`` inside a passage narrower than rho0, else rho0 (M,)."""
+    if half_width_m >= rho0_m:
+        return np.full(len(weights), rho0_m)
+    return half_width_m + weights * (rho0_m - half_width_m)
+
+
+def weighted_repulsion(forces_xy: np.ndarray, weights: np.ndarray, robot_xy: np.ndarray,
+                       target_xy: np.ndarray) -> np.ndarray:
+    """``F - (1 - w) (F . u) u`` per obstacle (M, 2), ``u`` the unit direction robot -> target."""
+    offset = np.asarray(target_xy, dtype=float) - np.asarray(robot_xy, dtype=float)
+    length_m = float(np.hypot(*offset))
+    if length_m == 0.0 or len(forces_xy) == 0:
+        return forces_xy
+    along_unit = offset / length_m
+    along = forces_xy @ along_unit
+    return forces_xy - ((1.0 - weights) * along)[:, None] * along_unit[None, :]
