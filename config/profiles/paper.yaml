@@ -32,6 +32,7 @@ iapf_planner:
     stop_zone_margin_m: 0.1
     slowdown_zone_margin_m: 0.3
     stopping_bound_enabled: false
+    evasion_enabled: false
     required_movement_radius_m: 0.5
     required_approach_m: 0.5
     backoff_distance_m: 0.3

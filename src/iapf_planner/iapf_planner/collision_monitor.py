@@ -32,7 +32,7 @@ import numpy as np
 
 from iapf_planner.scan import scan_returns
 
-CLEAR, SLOWDOWN, STOP, APPROACH = "clear", "slowdown", "stop", "approach"
+CLEAR, SLOWDOWN, STOP, APPROACH, EVADE = "clear", "slowdown", "stop", "approach", "evade"
 
 
 @dataclass(frozen=True)

@@ -263,6 +263,22 @@ class PlannerParams:
     stopping_reaction_time_s: float = parameter(0.3, "Stopping bound: time from an obstacle's appearance to the "
                                                 "start of braking (scan age + one control period).",
                                                 min_value=0.0, max_value=5.0, unit="s")
+    evasion_enabled: bool = parameter(True, "Safety: when the commanded twist would meet a moving obstacle "
+                                      "(tracked or Tag1 scan points moving on at their velocity) within "
+                                      "evasion_horizon_s, take the closest twist of the dynamic window that does "
+                                      "not, so the robot never stops in a moving obstacle's lane (evasion.py).")
+    evasion_horizon_s: float = parameter(3.0, "Evasion: prediction horizon of the time to collision.",
+                                         min_value=0.2, max_value=20.0, unit="s")
+    evasion_margin_m: float = parameter(0.2, "Evasion: clearance kept from a moving obstacle's predicted "
+                                        "points, beyond the body radius.", min_value=0.0, max_value=5.0,
+                                        unit="m", derived=proportional("S_m", 0.2))
+    evasion_velocity_uncertainty_mps: float = parameter(0.2, "Evasion: the predicted obstacle grows by this "
+                                                        "much per second of prediction (the error of a tracked "
+                                                        "or Tag1 velocity).", min_value=0.0, max_value=5.0,
+                                                        unit="m/s")
+    evasion_moving_speed_mps: float = parameter(0.15, "Evasion: scan points faster than this count as moving "
+                                                "(above the tracker's noise on static clusters).", min_value=0.0,
+                                                max_value=5.0, unit="m/s")
     progress_checker_enabled: bool = parameter(True, "Safety: no-progress detection, bounded recoveries, then "
                                                "failure (Nav2 progress checker semantics).")
     required_movement_radius_m: float = parameter(0.5, "Progress checker: distance the robot must move from its "

@@ -21,9 +21,10 @@ from typing import Any, Callable
 import numpy as np
 
 from iapf_common.frames import compose
-from iapf_planner.collision_monitor import (CLEAR, STOP, CollisionZones, StoppingBound, limit_twist,
+from iapf_planner.collision_monitor import (CLEAR, EVADE, STOP, CollisionZones, StoppingBound, limit_twist,
                                             points_in_frame, points_in_sector, raw_scan_points_base,
                                             relative_pose)
+from iapf_planner.evasion import EvasionLimits, evasive_twist
 from iapf_planner.guidance import GlobalGuidance, GuidanceResult
 from iapf_planner.occupancy_grid import SiteMap
 from iapf_planner.params import PlannerParams
@@ -175,6 +176,11 @@ class NavigationPipeline:
         self.clock_jumps = 0
         self.guidance = (GlobalGuidance(p.guidance, p.robot_radius_m, p.S_m) if p.guidance.guidance_enabled
                          else None)
+        self._evasion = (EvasionLimits(p.robot_radius_m + p.evasion_margin_m, p.robot_speed_mps,
+                                       p.max_linear_accel_mps2, p.max_linear_decel_mps2, p.max_turn_rate_radps,
+                                       p.max_angular_accel_radps2, p.evasion_horizon_s,
+                                       p.evasion_velocity_uncertainty_mps, p.control_period_s)
+                         if p.evasion_enabled else None)
         self._reset_history()
 
     def _reset_history(self) -> None:
@@ -202,6 +208,7 @@ class NavigationPipeline:
         self._last_step_t_s: float | None = None
         self._last_goal_xy: np.ndarray | None = None
         self._held = True
+        self._last_twist = (0.0, 0.0)
         if self.guidance is not None:
             self.guidance.reset()
 
@@ -359,7 +366,30 @@ class NavigationPipeline:
     def _monitor(self, v_mps: float, omega_radps: float) -> tuple[float, float, str]:
         if not self.params.collision_monitor_enabled:
             return v_mps, omega_radps, "disabled"
-        return limit_twist(v_mps, omega_radps, self.monitor_points_base(), self._zones)
+        static_base = self.monitor_points_base()
+        v_mps, omega_radps, zone = limit_twist(v_mps, omega_radps, static_base, self._zones)
+        if self._evasion is not None:
+            moving_base, velocity_base = self.moving_points_base()
+            v_mps, omega_radps, evaded = evasive_twist(
+                v_mps, omega_radps, *self._last_twist, moving_base, velocity_base, static_base, self._evasion,
+                self.params.robot.max_decel_mps2, self.params.stopping_reaction_time_s)
+            zone = EVADE if evaded else zone
+        return v_mps, omega_radps, zone
+
+    def moving_points_base(self) -> tuple[np.ndarray, np.ndarray]:
+        """The scan points moving faster than ``evasion_moving_speed_mps`` and their velocities, predicted to
+        now and expressed in the current base_link (empty before a pose estimate)."""
+        speed = np.hypot(*self._points_velocity_xy.T) if len(self._points_velocity_xy) else np.zeros(0)
+        moving = speed > self.params.evasion_moving_speed_mps
+        if not self.pose.ready or not moving.any() or self._times["scan"] is None:
+            return np.zeros((0, 2)), np.zeros((0, 2))
+        estimate = self.pose.estimate()
+        pose = (*estimate.xy, estimate.yaw_rad)
+        age_s = max(0.0, self._last_step_t_s - self._times["scan"]) if self._last_step_t_s is not None else 0.0
+        velocity = self._points_velocity_xy[moving]
+        points = points_in_frame(pose, self._points_xy[moving] + velocity * age_s)
+        c, s = math.cos(estimate.yaw_rad), math.sin(estimate.yaw_rad)
+        return points, velocity @ np.array([[c, -s], [s, c]])
 
     def _hold(self, faults: tuple[str, ...], robot_xy, status: str) -> PipelineResult:
         """Zero twist at once (no ramp); the planner restarts when driving resumes."""
@@ -381,6 +411,11 @@ class NavigationPipeline:
     def step(self, t_s: float) -> PipelineResult:
         """The twist for time ``t_s``: zero while any input is stale, no goal is known or the goal failed;
         otherwise the planner's (or a recovery's) twist limited by the collision monitor."""
+        result = self._step(t_s)
+        self._last_twist = (result.cmd_v_mps, result.cmd_omega_radps)
+        return result
+
+    def _step(self, t_s: float) -> PipelineResult:
         jump = self._clock_jump(t_s)
         faults = ((jump,) if jump else ()) + self.faults(t_s)
         robot_xy = self.pose.estimate().xy if self.pose.ready else None

@@ -163,17 +163,24 @@ class Planner:
 
     def _regulation_inputs(self, robot_xy: np.ndarray, goal_xy: np.ndarray,
                            inputs: PlannerInput) -> tuple[float, float]:
-        """Body clearance to the nearest obstacle point and distance to the mission goal (m), for the regulated
-        speed (not needed for the constant V_rob)."""
+        """Body clearance to the nearest static obstacle point ahead (the half plane the robot faces) and the
+        distance to the mission goal (m), for the regulated speed (not needed for the constant V_rob). Moving
+        points do not count: slowing for a pedestrian beside or behind leaves the robot in its lane (the
+        safety layer's evasion handles moving obstacles)."""
         if self.params.speed_mode != "regulated":
             return math.inf, math.inf
         mission_goal = goal_xy if inputs.mission_goal_xy is None else _vector("mission_goal_xy",
                                                                               inputs.mission_goal_xy)
         goal_distance_m = float(np.hypot(*(mission_goal - robot_xy))) - self.params.goal_tolerance_m
-        points = np.asarray(inputs.obstacle_points_xy, dtype=float).reshape(-1, 2)
-        if len(points) == 0:
+        offsets = np.asarray(inputs.obstacle_points_xy, dtype=float).reshape(-1, 2) - robot_xy
+        heading = np.array([math.cos(inputs.robot_yaw_rad), math.sin(inputs.robot_yaw_rad)])
+        keep = offsets @ heading >= 0.0
+        velocity = inputs.obstacle_velocity_xy
+        if velocity is not None and len(velocity) == len(offsets):
+            keep &= ~(np.hypot(*np.asarray(velocity, dtype=float).T) > self.params.obstacle_moving_speed_mps)
+        if not keep.any():
             return math.inf, goal_distance_m
-        return float(np.min(np.hypot(*(points - robot_xy).T))) - self.params.robot_radius_m, goal_distance_m
+        return float(np.min(np.hypot(*offsets[keep].T))) - self.params.robot_radius_m, goal_distance_m
 
     def step(self, inputs: PlannerInput) -> PlannerOutput:
         """One control period: group obstacles, pick the target, sum the forces, detect Eq 17, steer."""
