@@ -93,20 +93,25 @@ class LinearMotion:
 class BackAndForthMotion:
     """Walks from ``start_xy`` to ``end_xy`` and back at ``speed_mps``, forever (the paper's pedestrian).
 
-    The turn at each end is instantaneous: the acceleration is zero everywhere except at the turning
-    instants, where it is an impulse that is reported as zero. At a turning instant the velocity is that of
-    the leg that starts there.
+    ``phase_s`` shifts the walk in time: at ``t`` it is where the walk starting at ``start_xy`` at t = 0 is at
+    ``t + phase_s`` (0 = at ``start_xy`` heading for ``end_xy``; half a :attr:`period_s` = at ``end_xy``
+    heading back). The turn at each end is instantaneous: the acceleration is zero everywhere except at the
+    turning instants, where it is an impulse that is reported as zero. At a turning instant the velocity is
+    that of the leg that starts there.
     """
 
     start_xy: np.ndarray
     end_xy: np.ndarray
     speed_mps: float
+    phase_s: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start_xy", as_point(self.start_xy, "start"))
         object.__setattr__(self, "end_xy", as_point(self.end_xy, "end"))
         if not (np.isfinite(self.speed_mps) and self.speed_mps > 0.0):
             raise ValueError(f"speed_mps must be finite and > 0, got {self.speed_mps!r}")
+        if not np.isfinite(self.phase_s):
+            raise ValueError(f"phase_s must be finite, got {self.phase_s!r}")
         length_m = float(np.hypot(*(self.end_xy - self.start_xy)))
         if length_m <= 0.0:
             raise ValueError("back-and-forth motion needs two distinct end points")
@@ -123,7 +128,7 @@ class BackAndForthMotion:
         return 2.0 * self.length_m / self.speed_mps
 
     def _phase_m(self, t_s: TimeLike) -> TimeLike:
-        return _times(t_s) * self.speed_mps % (2.0 * self._length_m)
+        return (_times(t_s) + self.phase_s) * self.speed_mps % (2.0 * self._length_m)
 
     def position(self, t_s: TimeLike) -> np.ndarray:
         phase = self._phase_m(t_s)

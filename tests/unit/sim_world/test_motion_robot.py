@@ -30,6 +30,26 @@ def test_back_and_forth_reverses_at_the_ends():
     np.testing.assert_allclose(walk.acceleration(15.0), [0.0, 0.0])
 
 
+def test_back_and_forth_phase_shifts_the_walk_in_time_exactly():
+    walk = BackAndForthMotion([0.0, 0.0], [4.0, 0.0], 2.0, phase_s=1.5)  # 2 s out, 2 s back, 1.5 s in
+    assert walk.period_s == 4.0
+    assert walk.position(0.0).tolist() == [3.0, 0.0] and walk.velocity(0.0).tolist() == [2.0, 0.0]
+    assert walk.position(0.5).tolist() == [4.0, 0.0] and walk.velocity(0.5).tolist() == [-2.0, 0.0]
+    assert walk.position(1.5).tolist() == [2.0, 0.0] and walk.velocity(1.5).tolist() == [-2.0, 0.0]
+    assert walk.position(2.5).tolist() == [0.0, 0.0] and walk.velocity(2.5).tolist() == [2.0, 0.0]
+    half = BackAndForthMotion([0.0, 0.0], [4.0, 0.0], 2.0, phase_s=2.0)
+    assert half.position(0.0).tolist() == [4.0, 0.0] and half.velocity(0.0).tolist() == [-2.0, 0.0]
+    unshifted = BackAndForthMotion([1.0, 1.0], [4.0, 5.0], 0.7)
+    shifted = BackAndForthMotion([1.0, 1.0], [4.0, 5.0], 0.7, phase_s=3.3)
+    times = np.array([0.0, 0.3, 3.1, 7.9, 11.2, 16.0])
+    assert np.array_equal(shifted.position(times), unshifted.position(times + 3.3))
+    assert np.array_equal(shifted.velocity(times), unshifted.velocity(times + 3.3))
+    assert np.array_equal(BackAndForthMotion([1.0, 1.0], [4.0, 5.0], 0.7, phase_s=0.0).position(times),
+                          unshifted.position(times))
+    with pytest.raises(ValueError, match="phase_s"):
+        BackAndForthMotion([0, 0], [1, 0], 1.0, phase_s=math.inf)
+
+
 def test_back_and_forth_velocity_is_the_derivative_of_position():
     walk = BackAndForthMotion([1.0, 1.0], [4.0, 5.0], 0.7)
     times = np.array([0.3, 3.1, 7.9, 11.2, 16.0])
