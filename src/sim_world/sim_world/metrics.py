@@ -89,11 +89,12 @@ def _grid_edges(free: np.ndarray, resolution_m: float) -> coo_matrix:
     return coo_matrix((weights, (rows, cols)), shape=(free.size, free.size))
 
 
-def shortest_path_length_m(world: World, start_xy, goal_xy, inflation_m: float,
-                           resolution_m: float = 0.1) -> float:
-    """Length (m) of the shortest 8-connected grid path from start to goal through the static free space
-    inflated by ``inflation_m`` (cells of ``resolution_m`` inside the bounds; moving obstacles ignored);
-    ``inf`` when none exists or an end point lies in inflated space. Start and goal snap to their cells."""
+def shortest_grid_path(world: World, start_xy, goal_xy, inflation_m: float,
+                       resolution_m: float = 0.1) -> tuple[float, np.ndarray]:
+    """``(length m, cell centres (K, 2))`` of the shortest 8-connected grid path from start to goal through the
+    static free space inflated by ``inflation_m`` (cells of ``resolution_m`` inside the bounds; moving
+    obstacles ignored); ``(inf, (0, 2))`` when none exists or an end point lies in inflated space. Start and
+    goal snap to their cells."""
     if not (math.isfinite(inflation_m) and inflation_m >= 0.0 and math.isfinite(resolution_m)
             and resolution_m > 0.0):
         raise ValueError(f"inflation_m must be >= 0 and resolution_m > 0, got {inflation_m!r}, {resolution_m!r}")
@@ -102,10 +103,24 @@ def shortest_path_length_m(world: World, start_xy, goal_xy, inflation_m: float,
     for point in (as_point(start_xy, "start_xy"), as_point(goal_xy, "goal_xy")):
         i, j = grid_cell(world, point, resolution_m)
         if not (0 <= i < free.shape[0] and 0 <= j < free.shape[1] and free[i, j]):
-            return math.inf
+            return math.inf, np.zeros((0, 2))
         cells.append(i * free.shape[1] + j)
-    lengths = dijkstra(_grid_edges(free, resolution_m), directed=False, indices=cells[0])
-    return float(lengths[cells[1]])
+    lengths, predecessors = dijkstra(_grid_edges(free, resolution_m), directed=False, indices=cells[0],
+                                     return_predecessors=True)
+    if not math.isfinite(lengths[cells[1]]):
+        return math.inf, np.zeros((0, 2))
+    chain = [cells[1]]
+    while chain[-1] != cells[0]:
+        chain.append(int(predecessors[chain[-1]]))
+    ij = np.array(np.unravel_index(chain[::-1], free.shape), dtype=float).T
+    origin_xy = np.array([world.bounds.x_min_m, world.bounds.y_min_m])
+    return float(lengths[cells[1]]), origin_xy + resolution_m * ij
+
+
+def shortest_path_length_m(world: World, start_xy, goal_xy, inflation_m: float,
+                           resolution_m: float = 0.1) -> float:
+    """The length (m) of :func:`shortest_grid_path`: ``inf`` when there is no path."""
+    return shortest_grid_path(world, start_xy, goal_xy, inflation_m, resolution_m)[0]
 
 
 _NEIGHBOURS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
