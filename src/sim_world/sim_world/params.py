@@ -67,6 +67,16 @@ def _sensor_age_covers_a_step(values):
 
 SIM_WORLD_RULES = [_step_within_control_period, _sensor_age_covers_a_step]
 
+
+def _ordered(low: str, high: str):
+    """A rule: the value of ``low`` must not exceed the value of ``high``."""
+    def rule(values):
+        if values[low] > values[high]:
+            return f"{low} must not exceed {high}"
+        return None
+    return rule
+
+
 RANDOM_WORLD_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the world generator (same seed, same world).", 0, 2**31 - 1),
     ParameterSpec("width_m", 20.0, "Arena extent along x (m).", 6.0, 200.0),
@@ -99,19 +109,13 @@ RANDOM_WORLD_PARAMETERS = [
 ]
 
 
-def _size_order(values):
-    if values["obstacle_size_min_m"] > values["obstacle_size_max_m"]:
-        return "obstacle_size_min_m must not exceed obstacle_size_max_m"
-    return None
-
-
 def _room_for_start_and_goal(values):
     if min(values["width_m"], values["height_m"]) < 4.0 * values["robot_radius_m"] + 2.0:
         return "width_m and height_m must leave room for the start and goal bands (>= 4 robot radii + 2 m)"
     return None
 
 
-RANDOM_WORLD_RULES = [_size_order, _room_for_start_and_goal]
+RANDOM_WORLD_RULES = [_ordered("obstacle_size_min_m", "obstacle_size_max_m"), _room_for_start_and_goal]
 
 CORRIDOR_WORLD_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the corridor generator (same seed, same corridor).", 0, 2**31 - 1),
@@ -159,19 +163,8 @@ CROWD_WORLD_PARAMETERS = [
 ]
 
 
-def _speed_order(values):
-    if values["pedestrian_speed_min_mps"] > values["pedestrian_speed_max_mps"]:
-        return "pedestrian_speed_min_mps must not exceed pedestrian_speed_max_mps"
-    return None
-
-
-def _path_length_order(values):
-    if values["path_length_min_m"] > values["path_length_max_m"]:
-        return "path_length_min_m must not exceed path_length_max_m"
-    return None
-
-
-CROWD_WORLD_RULES = [_speed_order, _path_length_order, _room_for_start_and_goal]
+CROWD_WORLD_RULES = [_ordered("pedestrian_speed_min_mps", "pedestrian_speed_max_mps"),
+                     _ordered("path_length_min_m", "path_length_max_m"), _room_for_start_and_goal]
 
 MAZE_WORLD_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the maze generator (same seed, same maze).", 0, 2**31 - 1),
@@ -210,3 +203,157 @@ DEAD_END_WORLD_PARAMETERS = [
 ]
 
 DEAD_END_WORLD_RULES = [_cells_fit_robot]
+
+DENSE_CLUTTER_PARAMETERS = [
+    ParameterSpec("seed", 0, "Seed of the dense-clutter generator (same seed, same world); it draws the fill "
+                  "share, the smoothing passes, the cells and the start and goal.", 0, 2**31 - 1),
+    ParameterSpec("cell_size_m", 0.15, "Side of a field cell = cylinder diameter (BARN: 0.15 m) (m).", 0.05, 2.0),
+    ParameterSpec("cells_along", 30, "Field cells along the route (+x) (BARN: 30).", 4, 200),
+    ParameterSpec("cells_across", 30, "Field cells across the route (y), side wall to side wall (BARN: 30).",
+                  4, 200),
+    ParameterSpec("fill_min", 0.10, "Smallest initial random fill share of the cellular automaton (each cell "
+                  "occupied with this probability before smoothing; BARN's fill percent).", 0.0, 1.0),
+    ParameterSpec("fill_max", 0.30, "Largest initial random fill share; a world's share is drawn uniformly "
+                  "between fill_min and fill_max (none of 93 worlds drawn above 0.30 kept a 2 r + 0.15 m "
+                  "passage).", 0.0, 1.0),
+    ParameterSpec("smoothing_passes_min", 2, "Fewest smoothing passes of the automaton (BARN: 2).", 0, 20),
+    ParameterSpec("smoothing_passes_max", 4, "Most smoothing passes; a world's count is drawn uniformly between "
+                  "the two, ends included (BARN: 4).", 0, 20),
+    ParameterSpec("birth_neighbours", 5, "Smoothing rule: a cell becomes occupied when at least this many of its "
+                  "8 neighbours are (BARN: more than 4).", 1, 8),
+    ParameterSpec("survival_neighbours", 2, "Smoothing rule: a cell becomes free when fewer than this many of its "
+                  "8 neighbours are occupied (BARN: fewer than 2); in between it keeps its state.", 0, 8),
+    ParameterSpec("cylinder_radius_m", 0.075, "Radius of the cylinder standing in every occupied cell with a free "
+                  "neighbour (m).", 0.01, 1.0),
+    ParameterSpec("start_distance_min_m", 2.0, "Shortest distance from the start to the field's entry edge (m).",
+                  0.1, 50.0),
+    ParameterSpec("start_distance_max_m", 3.0, "Longest distance from the start to the field's entry edge (m).",
+                  0.1, 50.0),
+    ParameterSpec("goal_distance_min_m", 3.0, "Shortest distance from the field's exit edge to the goal (m).",
+                  0.1, 50.0),
+    ParameterSpec("goal_distance_max_m", 4.0, "Longest distance from the field's exit edge to the goal (m).",
+                  0.1, 50.0),
+    ParameterSpec("lateral_offset_max_m", 1.0, "Largest offset of the start and of the goal (each drawn) from the "
+                  "field's centre line (m).", 0.0, 50.0),
+    ParameterSpec("end_wall_margin_m", 1.0, "Distance from the start to the hall's back wall and from the goal to "
+                  "its front wall (m).", 0.1, 50.0),
+    ParameterSpec("robot_radius_m", 0.3, "Robot body radius (issue 11's small robot: 0.3 m).", 0.05, 5.0),
+    ParameterSpec("max_speed_mps", 2.0, "Simulated robot's top speed (m/s); also BARN's OT = shortest path / "
+                  "top speed.", 0.01, 20.0),
+    ParameterSpec("max_accel_mps2", 2.0, "Simulated robot's acceleration limit, braking included (m/s^2): 0 to "
+                  "2 m/s in 1 s, stopping from 2 m/s within 1 m.", 0.01, 50.0),
+    ParameterSpec("max_turn_rate_radps", 3.0, "Simulated robot's turn-rate limit (rad/s).", 0.01, 50.0),
+    ParameterSpec("max_angular_accel_radps2", 6.0, "Simulated robot's angular acceleration limit (rad/s^2): full "
+                  "turn rate in 0.5 s.", 0.01, 500.0),
+    ParameterSpec("clearance_margin_m", 0.075, "Solvability: a world is kept when the robot disc grown by this "
+                  "margin has a path, i.e. passages of at least 2 (robot_radius_m + margin) between surfaces "
+                  "(0.075 m: 2 r + 0.15 m, issue 11's narrow-passage target) (m).", 0.0, 5.0),
+    ParameterSpec("solvability_resolution_m", 0.025, "Grid of the solvability check (m); cells whose centre keeps "
+                  "robot_radius_m + clearance_margin_m - half a cell from every surface are free, so a passage of "
+                  "2 (r + margin) is always found and one narrower than 2 (r + margin) - resolution never.",
+                  0.005, 0.5),
+    ParameterSpec("goal_tolerance_m", 1.0, "Run succeeds when the robot centre is this close to the goal (m).",
+                  0.01, 10.0),
+    ParameterSpec("dt_s", 0.1, "Episode time step (s).", 0.001, 1.0),
+    ParameterSpec("timeout_s", 100.0, "Episode timeout (s).", 1.0, 1e5),
+]
+
+
+def _survival_below_birth(values):
+    if values["survival_neighbours"] > values["birth_neighbours"]:
+        return ("survival_neighbours must not exceed birth_neighbours (a cell born by the rule must not be "
+                "freed by it)")
+    return None
+
+
+def _cylinders_fit_cells(values):
+    if 2.0 * values["cylinder_radius_m"] > values["cell_size_m"]:
+        return "cylinder_radius_m must not exceed half of cell_size_m (cylinders of two cells must not overlap)"
+    return None
+
+
+def _start_clear_of_field(values):
+    if values["start_distance_min_m"] <= values["robot_radius_m"]:
+        return "start_distance_min_m must exceed robot_radius_m (the robot must start clear of the field)"
+    return None
+
+
+def _offsets_fit_hall(values):
+    half_width_m = 0.5 * values["cells_across"] * values["cell_size_m"]
+    if values["lateral_offset_max_m"] + values["robot_radius_m"] >= half_width_m:
+        return ("lateral_offset_max_m + robot_radius_m must stay below half the field width "
+                "(cells_across * cell_size_m / 2): the start and goal must lie between the side walls")
+    return None
+
+
+def _end_walls_clear_of_robot(values):
+    if values["end_wall_margin_m"] <= values["robot_radius_m"]:
+        return "end_wall_margin_m must exceed robot_radius_m (the robot must start clear of the back wall)"
+    return None
+
+
+DENSE_CLUTTER_RULES = [_ordered("fill_min", "fill_max"), _ordered("smoothing_passes_min", "smoothing_passes_max"),
+                       _ordered("start_distance_min_m", "start_distance_max_m"),
+                       _ordered("goal_distance_min_m", "goal_distance_max_m"), _survival_below_birth,
+                       _cylinders_fit_cells, _start_clear_of_field, _offsets_fit_hall, _end_walls_clear_of_robot]
+
+CROSSING_WORLD_PARAMETERS = [
+    ParameterSpec("seed", 0, "Seed of the crossing-traffic generator (same seed, same lanes and phases).",
+                  0, 2**31 - 1),
+    ParameterSpec("width_m", 24.0, "Field extent along the route (x) (m).", 6.0, 200.0),
+    ParameterSpec("height_m", 24.0, "Field extent across the route (y) (m).", 6.0, 200.0),
+    ParameterSpec("route_margin_m", 2.0, "Start at (route_margin_m, height / 2), goal at (width - route_margin_m, "
+                  "height / 2) (issue 12: (2, 12) to (22, 12)) (m).", 0.5, 100.0),
+    ParameterSpec("pedestrian_count", 8, "Pedestrians walking back and forth on lanes across the route.", 1, 100),
+    ParameterSpec("pedestrian_radius_m", 0.3, "Pedestrian body radius (m).", 0.05, 2.0),
+    ParameterSpec("pedestrian_speed_min_mps", 0.2, "Slowest pedestrian (m/s); a speed is drawn per pedestrian.",
+                  0.01, 5.0),
+    ParameterSpec("pedestrian_speed_max_mps", 0.5, "Fastest pedestrian (m/s).", 0.01, 5.0),
+    ParameterSpec("crossing_angle_max_rad", 0.7853981633974483, "Largest angle between a lane and the route's "
+                  "normal, drawn uniformly in +-this (0 = every lane perpendicular to the route).", 0.0, 1.4),
+    ParameterSpec("lane_route_margin_m", 1.0, "Lanes cross the route between start + this and goal - this (m).",
+                  0.0, 100.0),
+    ParameterSpec("start_clearance_m", 0.5, "No pedestrian comes closer than this body clearance to the robot's "
+                  "start disc during the first start_clear_time_s (redrawn otherwise) (m).", 0.0, 20.0),
+    ParameterSpec("start_clear_time_s", 10.0, "How long the start stays clear (s).", 0.0, 1000.0),
+    ParameterSpec("robot_radius_m", 0.5, "Robot body radius (paper Table 1: 0.5 m).", 0.05, 5.0),
+    ParameterSpec("dt_s", 0.1, "Episode time step (s).", 0.001, 1.0),
+    ParameterSpec("timeout_s", 150.0, "Episode timeout (s).", 1.0, 1e5),
+    ParameterSpec("max_attempts", 50, "Redraws of a pedestrian that comes too close to the start before it is "
+                  "dropped.", 1, 10000),
+]
+
+
+def _route_inside_field(values):
+    if 2.0 * values["route_margin_m"] + 2.0 * values["lane_route_margin_m"] >= values["width_m"]:
+        return "2 route_margin_m + 2 lane_route_margin_m must stay below width_m (no room for lanes on the route)"
+    if values["route_margin_m"] <= values["robot_radius_m"]:
+        return "route_margin_m must exceed robot_radius_m (start and goal inside the field)"
+    return None
+
+
+CROSSING_WORLD_RULES = [_ordered("pedestrian_speed_min_mps", "pedestrian_speed_max_mps"), _route_inside_field]
+
+DENSE_MOVING_PARAMETERS = DENSE_CLUTTER_PARAMETERS + [
+    ParameterSpec("moving_count", 6, "Moving cylinders walking back and forth across the route (before, in and "
+                  "beyond the field; they pass through the static cylinders).", 0, 100),
+    ParameterSpec("moving_radius_m", 0.15, "Radius of a moving cylinder (m).", 0.01, 2.0),
+    ParameterSpec("reference_speed_mps", 1.0, "Speed the moving cylinders' speed band is relative to: the cruise "
+                  "a 2 m/s robot can hold through 0.75 m passages (a BARN score of 0.4 needs 0.8 m/s along the "
+                  "shortest path) (m/s).", 0.01, 20.0),
+    ParameterSpec("moving_speed_min_ratio", 0.4, "Slowest moving cylinder over reference_speed_mps (the crossing "
+                  "family's slow band: 0.2 m/s over its 0.5 m/s robot).", 0.01, 10.0),
+    ParameterSpec("moving_speed_max_ratio", 1.0, "Fastest moving cylinder over reference_speed_mps (slow band: up "
+                  "to the reference speed; the fast band goes to 1.8).", 0.01, 10.0),
+    ParameterSpec("crossing_angle_max_rad", 0.5235987755982988, "Largest angle between a lane and the route's "
+                  "normal, drawn in +-this (rad).", 0.0, 1.4),
+    ParameterSpec("lane_route_margin_m", 0.5, "Lanes cross the route between start + this and goal - this (m).",
+                  0.0, 50.0),
+    ParameterSpec("start_clearance_m", 0.3, "No moving cylinder comes closer than this body clearance to the "
+                  "robot's start disc during the first start_clear_time_s (redrawn otherwise) (m).", 0.0, 20.0),
+    ParameterSpec("start_clear_time_s", 5.0, "How long the start stays clear (s).", 0.0, 1000.0),
+    ParameterSpec("max_attempts", 50, "Redraws of a moving cylinder that comes too close to the start before it "
+                  "is dropped.", 1, 10000),
+]
+
+DENSE_MOVING_RULES = DENSE_CLUTTER_RULES + [_ordered("moving_speed_min_ratio", "moving_speed_max_ratio")]

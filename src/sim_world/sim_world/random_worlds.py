@@ -13,7 +13,11 @@ More generators feed the benchmark suite: :func:`corridor_scenario` (a closed co
 boxes jutting out of its walls), :func:`crowd_scenario` (an open area crossed by pedestrians walking back
 and forth on random straight paths at random speeds), and two cell-grid worlds for the global guidance
 (Section 7's intricate scenes): :func:`maze_scenario` (a depth-first maze) and :func:`dead_end_scenario`
-(a long corridor with side dead ends, the goal behind its end wall).
+(a long corridor with side dead ends, the goal behind its end wall). Two families for a small fast robot and
+for crossing traffic: :func:`dense_clutter_world` (a BARN-like field of thin cylinders from a cellular
+automaton, with a solvability check, difficulty figures and seed splits), :func:`crossing_scenario`
+(pedestrians walking lanes across the route over a whole open field) and :func:`dense_moving_scenario` (the
+dense field with moving cylinders on such lanes); ``src/sim_world/README.md`` documents their choices.
 
 Every item keeps a body clearance of at least ``start_goal_clearance_m`` from the start and the goal (a
 pedestrian over its whole path); an item that violates it is redrawn up to ``max_attempts`` times and then
@@ -22,16 +26,23 @@ dropped, so the start and the goal are always free. Solvability is not guarantee
 """
 from __future__ import annotations
 
+import functools
 import math
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Mapping, Optional
 
 import numpy as np
+from scipy import ndimage
+from scipy.spatial import Delaunay, cKDTree
 
 from iapf_common.parameters import validate
 from sim_world.geometry import Circle, Geometry, Shape, Wall, box
+from sim_world.metrics import shortest_grid_path
 from sim_world.motion import BackAndForthMotion, StaticMotion
-from sim_world.params import (CORRIDOR_WORLD_PARAMETERS, CORRIDOR_WORLD_RULES, CROWD_WORLD_PARAMETERS,
-                              CROWD_WORLD_RULES, DEAD_END_WORLD_PARAMETERS, DEAD_END_WORLD_RULES,
+from sim_world.params import (CORRIDOR_WORLD_PARAMETERS, CORRIDOR_WORLD_RULES, CROSSING_WORLD_PARAMETERS,
+                              CROSSING_WORLD_RULES, CROWD_WORLD_PARAMETERS, CROWD_WORLD_RULES,
+                              DEAD_END_WORLD_PARAMETERS, DEAD_END_WORLD_RULES, DENSE_CLUTTER_PARAMETERS,
+                              DENSE_CLUTTER_RULES, DENSE_MOVING_PARAMETERS, DENSE_MOVING_RULES,
                               MAZE_WORLD_PARAMETERS, MAZE_WORLD_RULES, RANDOM_WORLD_PARAMETERS,
                               RANDOM_WORLD_RULES)
 from sim_world.robot import RobotLimits
@@ -389,3 +400,333 @@ def dead_end_scenario(values: Optional[Mapping[str, Any]] = None) -> Scenario:
                                 f"{length} cells of {p['cell_size_m']:.1f} m, detour {offset} cells "
                                 f"{'left' if side > 0 else 'right'} from cell {branch}", cells, links,
                                 (0, row), (length, row), p)
+
+
+# -------------------------------------------------------------------- dense clutter (issue 11, BARN-like)
+_NEIGHBOURS_KERNEL = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]])
+
+
+def occupied_neighbours(occupied: np.ndarray) -> np.ndarray:
+    """Per cell of a dense-clutter grid (index ``[along, across]``) its occupied 8-neighbours; beyond the side
+    edges (across) the side walls count as occupied, beyond the entry and exit edges the open floor as free."""
+    padded = np.pad(np.pad(occupied, ((1, 1), (0, 0)), constant_values=False), ((0, 0), (1, 1)),
+                    constant_values=True)
+    return ndimage.convolve(padded.astype(int), _NEIGHBOURS_KERNEL, mode="constant")[1:-1, 1:-1]
+
+
+def smooth_cells(occupied: np.ndarray, birth_neighbours: int, survival_neighbours: int) -> np.ndarray:
+    """One pass of the cellular automaton: occupied with at least ``birth_neighbours`` occupied neighbours, free
+    with fewer than ``survival_neighbours``, unchanged in between (all cells at once)."""
+    count = occupied_neighbours(occupied)
+    return np.where(count >= birth_neighbours, True, np.where(count < survival_neighbours, False, occupied))
+
+
+def cylinder_cells(occupied: np.ndarray) -> np.ndarray:
+    """The occupied cells with a free 8-neighbour (the others are hidden behind them and get no cylinder)."""
+    return occupied & (occupied_neighbours(occupied) < 8)
+
+
+@dataclass(frozen=True)
+class DenseClutterWorld:
+    """A dense-clutter scenario with what made it: the smoothed cell grid ``occupied`` (``[along, across]``),
+    the cylinder cells ``(K, 2)``, the drawn initial fill share and pass count, the validated parameters."""
+
+    scenario: Scenario
+    occupied: np.ndarray
+    cylinder_cells: np.ndarray
+    initial_fill: float
+    smoothing_passes: int
+    params: Mapping[str, Any]
+
+
+def dense_clutter_world(values: Optional[Mapping[str, Any]] = None,
+                        occupied: Optional[np.ndarray] = None) -> DenseClutterWorld:
+    """A dense-clutter world from :data:`~sim_world.params.DENSE_CLUTTER_PARAMETERS` values (BARN, Perille et
+    al., SSRR 2020): a field of ``cells_along`` x ``cells_across`` cells of ``cell_size_m`` from x = 0 along
+    +x, filled at random with a share drawn in [fill_min, fill_max], smoothed by a drawn number of
+    :func:`smooth_cells` passes; a cylinder in every :func:`cylinder_cells` cell. The hall is closed: its side
+    walls run along the field's sides (y = 0 and y = field width) from behind the start to beyond the goal.
+    Start 2-3 m before the field facing +x, goal 3-4 m beyond it (defaults), each offset sideways.
+    ``occupied`` replaces the automaton's cells (a hand-made field, same shape). ParameterError for bad
+    values; solvability is :func:`dense_clutter_path`'s."""
+    p = validate(DENSE_CLUTTER_PARAMETERS, dict(values or {}), DENSE_CLUTTER_RULES)
+    rng = np.random.default_rng(p["seed"])
+    shape = (p["cells_along"], p["cells_across"])
+    initial_fill = float(rng.uniform(p["fill_min"], p["fill_max"]))
+    passes = int(rng.integers(p["smoothing_passes_min"], p["smoothing_passes_max"] + 1))
+    if occupied is None:
+        occupied = rng.uniform(size=shape) < initial_fill
+        for _ in range(passes):
+            occupied = smooth_cells(occupied, p["birth_neighbours"], p["survival_neighbours"])
+    elif np.shape(occupied) != shape:
+        raise ValueError(f"occupied must have shape {shape} (cells_along, cells_across), got {np.shape(occupied)}")
+    occupied = np.asarray(occupied, dtype=bool)
+    cells = np.argwhere(cylinder_cells(occupied))
+    size, radius = p["cell_size_m"], p["robot_radius_m"]
+    length_m, width_m = shape[0] * size, shape[1] * size
+    offset = p["lateral_offset_max_m"]
+    start = np.array([-rng.uniform(p["start_distance_min_m"], p["start_distance_max_m"]),
+                      0.5 * width_m + rng.uniform(-offset, offset)])
+    goal = np.array([length_m + rng.uniform(p["goal_distance_min_m"], p["goal_distance_max_m"]),
+                     0.5 * width_m + rng.uniform(-offset, offset)])
+    margin = p["end_wall_margin_m"]
+    bounds = Bounds(float(start[0] - margin), float(goal[0] + margin), 0.0, width_m, walls=True)
+    limits = RobotLimits(p["max_speed_mps"], p["max_turn_rate_radps"], p["max_accel_mps2"],
+                         p["max_angular_accel_radps2"])
+    scenario = Scenario(
+        name=f"dense_{p['seed']}",
+        description=(f"dense clutter seed {p['seed']}: {shape[0]} x {shape[1]} cells of {size:.2f} m, initial fill "
+                     f"{initial_fill:.2f}, {passes} passes, {len(cells)} cylinders"),
+        world=World([Circle((cell + 0.5) * size, p["cylinder_radius_m"]) for cell in cells], [],
+                    StaticMotion(goal), bounds),
+        robot=RobotConfig((float(start[0]), float(start[1]), 0.0), radius, limits),
+        dt_s=p["dt_s"], timeout_s=p["timeout_s"], goal_tolerance_m=p["goal_tolerance_m"], planner_overrides={},
+    )
+    return DenseClutterWorld(scenario, occupied, cells, initial_fill, passes, p)
+
+
+def dense_clutter_scenario(values: Optional[Mapping[str, Any]] = None) -> Scenario:
+    """The scenario of :func:`dense_clutter_world` (not filtered for solvability: see
+    :func:`dense_clutter_family`)."""
+    return dense_clutter_world(values).scenario
+
+
+def dense_clutter_path(world: DenseClutterWorld) -> tuple[float, np.ndarray]:
+    """The solvability check: ``(length m, (K, 2) points)`` of the shortest grid path
+    (:func:`~sim_world.metrics.shortest_grid_path`, cells of ``solvability_resolution_m``) of the robot disc
+    grown by ``clearance_margin_m``, less half a cell (the grid's tolerance: a passage of 2 (r + margin)
+    between surfaces always has free cells, one narrower than 2 (r + margin) - resolution never);
+    ``inf`` when the world has no such path."""
+    p, scenario = world.params, world.scenario
+    resolution_m = p["solvability_resolution_m"]
+    inflation_m = p["robot_radius_m"] + p["clearance_margin_m"] - 0.5 * resolution_m
+    return shortest_grid_path(scenario.world, scenario.robot.start_pose[:2], scenario.world.goal_position(0.0),
+                              inflation_m, resolution_m)
+
+
+def _gates(world: World) -> tuple[np.ndarray, np.ndarray]:
+    """The passages between the static circles and the two side walls: the edges ``(G, 2, 2)`` of the Delaunay
+    triangulation of the circle centres and their feet on the walls (and the hall's corners), and the surface
+    gap (m) across each (centre distance less the radii; a foot has none). For circles of one radius the
+    Delaunay edges are the narrowest passages between them."""
+    circles, bounds = world.static_geometry.circles, world.bounds
+    xs = np.unique(np.concatenate([circles[:, 0], [bounds.x_min_m, bounds.x_max_m]]))
+    feet = np.vstack([np.column_stack([xs, np.full(len(xs), y)]) for y in (bounds.y_min_m, bounds.y_max_m)])
+    points = np.vstack([circles[:, :2], feet])
+    radii = np.concatenate([circles[:, 2], np.zeros(len(feet))])
+    triangles = Delaunay(points).simplices
+    edges = np.unique(np.sort(np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [0, 2]]]), axis=1),
+                      axis=0)
+    a, b = edges.T
+    return np.stack([points[a], points[b]], axis=1), np.hypot(*(points[a] - points[b]).T) - radii[a] - radii[b]
+
+
+def _orientation(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+
+
+def _crossed(path_xy: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """``(G,)`` True where the polyline ``path_xy`` crosses or touches the segment (not merely runs along it)."""
+    turns = np.any(np.abs(np.diff(np.diff(path_xy, axis=0), axis=0)) > 1e-9, axis=1)
+    corners = path_xy[np.concatenate([[0], np.flatnonzero(turns) + 1, [len(path_xy) - 1]])]
+    p1, p2 = corners[:-1, None], corners[1:, None]
+    q1, q2 = segments[None, :, 0], segments[None, :, 1]
+    d1, d2 = _orientation(q1, q2, p1), _orientation(q1, q2, p2)
+    d3, d4 = _orientation(p1, p2, q1), _orientation(p1, p2, q2)
+    return np.any((d1 * d2 <= 0.0) & (d3 * d4 <= 0.0) & ~((d1 == 0.0) & (d2 == 0.0)), axis=0)
+
+
+@dataclass(frozen=True)
+class DenseClutterDifficulty:
+    """Difficulty of one dense-clutter world. ``fill_pct``: occupied cells after smoothing; ``shortest_path_m``:
+    :func:`dense_clutter_path` (inf: unsolvable, then the path figures are NaN); ``path_ratio``: over the
+    shortest 8-connected grid path between its end cells in an empty hall (the octile distance; 1 = no
+    detour); ``narrowest_gap_m``: the smallest surface-to-surface gap the path passes through
+    (between two cylinders or a cylinder and a side wall; at most the hall width); ``mean_clearance_m``: mean
+    distance from the path's points inside the field to the nearest cylinder surface."""
+
+    seed: int
+    initial_fill: float
+    smoothing_passes: int
+    fill_pct: float
+    cylinder_count: int
+    shortest_path_m: float
+    path_ratio: float
+    narrowest_gap_m: float
+    mean_clearance_m: float
+
+    @property
+    def solvable(self) -> bool:
+        return math.isfinite(self.shortest_path_m)
+
+
+def dense_clutter_difficulty(world: DenseClutterWorld) -> DenseClutterDifficulty:
+    """The :class:`DenseClutterDifficulty` figures of ``world``."""
+    scenario, p = world.scenario, world.params
+    length_m, path_xy = dense_clutter_path(world)
+    figures = (math.nan, math.nan, math.nan)
+    if math.isfinite(length_m):
+        start, goal = path_xy[0], path_xy[-1]
+        gates, gaps_m = _gates(scenario.world)
+        width_m = scenario.world.bounds.y_max_m - scenario.world.bounds.y_min_m
+        circles = scenario.world.static_geometry.circles
+        inside = path_xy[(path_xy[:, 0] >= 0.0) & (path_xy[:, 0] <= p["cells_along"] * p["cell_size_m"])]
+        clearance_m = (float(np.mean(cKDTree(circles[:, :2]).query(inside)[0] - p["cylinder_radius_m"]))
+                       if len(circles) and len(inside) else math.inf)
+        along, across = sorted(np.abs(goal - start), reverse=True)
+        figures = (length_m / float(along + (math.sqrt(2.0) - 1.0) * across),
+                   float(min(width_m, np.min(gaps_m[_crossed(path_xy, gates)], initial=math.inf))), clearance_m)
+    return DenseClutterDifficulty(p["seed"], world.initial_fill, world.smoothing_passes,
+                                  100.0 * float(np.mean(world.occupied)), len(world.cylinder_cells), length_m,
+                                  *figures)
+
+
+def dense_clutter_family(count: int, first_seed: int = 0, values: Optional[Mapping[str, Any]] = None) -> list[int]:
+    """The first ``count`` seeds from ``first_seed`` on whose world (``values`` over the defaults) is solvable
+    (:func:`dense_clutter_path`), in order; the unsolvable ones are skipped. ValueError when fewer than 1 in 20
+    seeds is solvable (parameters that leave no room)."""
+    seeds, seed, last = [], first_seed, first_seed + 20 * count
+    while len(seeds) < count:
+        if seed >= last:
+            raise ValueError(f"only {len(seeds)} of {seed - first_seed} dense-clutter seeds from {first_seed} are "
+                             f"solvable with {dict(values or {})}")
+        if math.isfinite(dense_clutter_path(dense_clutter_world({**dict(values or {}), "seed": seed}))[0]):
+            seeds.append(seed)
+        seed += 1
+    return seeds
+
+
+DENSE_CLUTTER_SPLITS = {"training": (0, 100), "held_out": (100_000, 300)}
+"""Seed splits of the dense-clutter family (defaults): ``(first seed, count)``, the first ``count`` solvable
+seeds from ``first seed`` (:func:`dense_clutter_family`); disjoint, so defaults chosen on ``training`` are
+reported on ``held_out``."""
+
+
+@functools.lru_cache(maxsize=None)
+def dense_clutter_split(name: str) -> tuple[int, ...]:
+    """The seeds of the :data:`DENSE_CLUTTER_SPLITS` split ``name`` (computed once per process)."""
+    first_seed, count = DENSE_CLUTTER_SPLITS[name]
+    return tuple(dense_clutter_family(count, first_seed))
+
+
+# ---------------------------------------------------------------- crossing traffic (issue 12)
+def _lane(crossing_xy: np.ndarray, direction_xy: np.ndarray, box: tuple[float, float, float, float]) -> np.ndarray:
+    """``(2, 2)`` ends of the straight lane through ``crossing_xy`` along ``direction_xy`` (unit) from side to side
+    of the rectangle ``box`` = (x_min, x_max, y_min, y_max)."""
+    low, high = -math.inf, math.inf
+    for axis, edges in enumerate((box[:2], box[2:])):
+        if abs(direction_xy[axis]) > 1e-12:
+            near, far = sorted((edge - crossing_xy[axis]) / direction_xy[axis] for edge in edges)
+            low, high = max(low, near), min(high, far)
+    return crossing_xy + np.multiply.outer([low, high], direction_xy)
+
+
+def _keeps_clear_until(motion: BackAndForthMotion, point: np.ndarray, min_distance_m: float, until_s: float) -> bool:
+    """True when the walk's centre keeps ``min_distance_m`` from ``point`` over [0, ``until_s``] (exact: the track
+    is straight between the turns)."""
+    leg_s = motion.length_m / motion.speed_mps
+    turns_s = leg_s - motion.phase_s % leg_s + leg_s * np.arange(int(until_s / leg_s) + 1)
+    track = motion.position(np.concatenate([[0.0], turns_s[turns_s < until_s], [until_s]]))
+    return _keeps_clear([Wall(track)], point[None], min_distance_m)
+
+
+def crossing_walkers(rng: np.random.Generator, p: Mapping[str, Any], start: np.ndarray, goal: np.ndarray,
+                     box: tuple[float, float, float, float], count: int, radius_m: float,
+                     speeds_mps: tuple[float, float], name: str) -> list[MovingObstacle]:
+    """``count`` discs walking back and forth on straight lanes across the start-goal route, each lane from side
+    to side of ``box`` (centres; the whole field), crossing the route at a uniform point between start +
+    ``lane_route_margin_m`` and goal - ``lane_route_margin_m`` at an angle to the route's normal drawn in
+    +-``crossing_angle_max_rad``, from a random end, at a speed drawn in ``speeds_mps``, with a random phase
+    (uniform over its period). A walker that comes closer than ``start_clearance_m`` to the robot's start disc
+    (radius ``robot_radius_m``) during the first ``start_clear_time_s`` is redrawn, up to ``max_attempts``
+    times, then dropped."""
+    route = (goal - start) / np.linalg.norm(goal - start)
+    normal = np.array([-route[1], route[0]])
+    margin = p["lane_route_margin_m"] / np.linalg.norm(goal - start)
+
+    def make(generator):
+        crossing = start + generator.uniform(margin, 1.0 - margin) * (goal - start)
+        angle = generator.uniform(-p["crossing_angle_max_rad"], p["crossing_angle_max_rad"])
+        ends = _lane(crossing, math.cos(angle) * normal + math.sin(angle) * route, box)
+        first, last = ends if generator.uniform() < 0.5 else ends[::-1]
+        speed = generator.uniform(*speeds_mps)
+        return BackAndForthMotion(first, last, speed,
+                                  generator.uniform(0.0, 2.0 * np.linalg.norm(last - first) / speed))
+
+    min_distance = p["start_clearance_m"] + p["robot_radius_m"] + radius_m
+    walkers = []
+    for index in range(count):
+        motion = _draw(rng, make, lambda m: _keeps_clear_until(m, start, min_distance, p["start_clear_time_s"]),
+                       p["max_attempts"])
+        if motion is not None:
+            walkers.append(MovingObstacle(f"{name}_{index}", radius_m, motion))
+    return walkers
+
+
+def crossing_scenario(values: Optional[Mapping[str, Any]] = None) -> Scenario:
+    """Crossing traffic from :data:`~sim_world.params.CROSSING_WORLD_PARAMETERS` values (issue 12): an open
+    field of ``width_m`` x ``height_m``, start at (route_margin_m, height / 2) facing +x, goal at (width -
+    route_margin_m, height / 2), ``pedestrian_count`` non-reacting pedestrians on :func:`crossing_walkers`
+    lanes over the whole field (their discs inside it). :data:`CROSSING_BANDS` holds the slow and fast speed
+    bands. ParameterError for bad values."""
+    p = validate(CROSSING_WORLD_PARAMETERS, dict(values or {}), CROSSING_WORLD_RULES)
+    rng = np.random.default_rng(p["seed"])
+    width, height, radius = p["width_m"], p["height_m"], p["pedestrian_radius_m"]
+    start = np.array([p["route_margin_m"], 0.5 * height])
+    goal = np.array([width - p["route_margin_m"], 0.5 * height])
+    pedestrians = crossing_walkers(rng, p, start, goal, (radius, width - radius, radius, height - radius),
+                                   p["pedestrian_count"], radius,
+                                   (p["pedestrian_speed_min_mps"], p["pedestrian_speed_max_mps"]), "pedestrian")
+    speeds = [walker.motion.speed_mps for walker in pedestrians]
+    return Scenario(
+        name=f"crossing_{p['seed']}",
+        description=(f"crossing traffic seed {p['seed']}: {len(pedestrians)} pedestrians at "
+                     f"{min(speeds, default=0.0):.2f}-{max(speeds, default=0.0):.2f} m/s"),
+        world=World([], pedestrians, StaticMotion(goal), Bounds(0.0, width, 0.0, height)),
+        robot=RobotConfig((float(start[0]), float(start[1]), 0.0), p["robot_radius_m"], RobotLimits()),
+        dt_s=p["dt_s"], timeout_s=p["timeout_s"], goal_tolerance_m=0.3, planner_overrides={},
+    )
+
+
+CROSSING_BANDS = {"slow": {"pedestrian_speed_min_mps": 0.2, "pedestrian_speed_max_mps": 0.5},
+                  "fast": {"pedestrian_speed_min_mps": 0.3, "pedestrian_speed_max_mps": 0.9}}
+"""Issue 12's speed bands for the 0.5 m/s robot: slow = up to its speed, fast = up to 1.8 times it. One seed
+draws the same lanes and phase fractions in both bands (the speeds scale), so the bands compare like for like."""
+
+CROSSING_SPLITS = {"training": (0, 100), "held_out": (100_000, 100)}
+"""Seed splits of the crossing family, per band: ``(first seed, count)`` (every seed is a valid world)."""
+
+
+def crossing_split(name: str) -> tuple[int, ...]:
+    """The seeds of the :data:`CROSSING_SPLITS` split ``name``."""
+    first_seed, count = CROSSING_SPLITS[name]
+    return tuple(range(first_seed, first_seed + count))
+
+
+def dense_moving_scenario(values: Optional[Mapping[str, Any]] = None) -> Scenario:
+    """The dense-clutter world of the same seed (:func:`dense_clutter_world`, so the seed splits and the
+    solvability carry over) with ``moving_count`` moving cylinders from
+    :data:`~sim_world.params.DENSE_MOVING_PARAMETERS` values on :func:`crossing_walkers` lanes from side wall to
+    side wall, before, in and beyond the field, at speeds of the ratio band times ``reference_speed_mps``
+    (:data:`DENSE_MOVING_BANDS`); they pass through the static cylinders. The walkers draw from their own
+    generator (seeded ``[seed, 1]``). ParameterError for bad values."""
+    p = validate(DENSE_MOVING_PARAMETERS, dict(values or {}), DENSE_MOVING_RULES)
+    static = dense_clutter_world({spec.name: p[spec.name] for spec in DENSE_CLUTTER_PARAMETERS}).scenario
+    world, radius = static.world, p["moving_radius_m"]
+    bounds = world.bounds
+    start, goal = np.array(static.robot.start_pose[:2]), world.goal_position(0.0)
+    speeds = (p["moving_speed_min_ratio"] * p["reference_speed_mps"],
+              p["moving_speed_max_ratio"] * p["reference_speed_mps"])
+    walkers = crossing_walkers(np.random.default_rng([p["seed"], 1]), p, start, goal,
+                               (bounds.x_min_m + radius, bounds.x_max_m - radius, bounds.y_min_m + radius,
+                                bounds.y_max_m - radius), p["moving_count"], radius, speeds, "moving")
+    return replace(
+        static, name=f"dense_moving_{p['seed']}",
+        description=f"{static.description}, {len(walkers)} moving cylinders at {speeds[0]:.2f}-{speeds[1]:.2f} m/s",
+        world=World(world.static_shapes, walkers, world.goal_motion, bounds))
+
+
+DENSE_MOVING_BANDS = {"slow": {"moving_speed_min_ratio": 0.4, "moving_speed_max_ratio": 1.0},
+                      "fast": {"moving_speed_min_ratio": 0.6, "moving_speed_max_ratio": 1.8}}
+"""Speed bands of the moving cylinders relative to ``reference_speed_mps``: the crossing family's bands over
+its robot's 0.5 m/s (slow 0.2-0.5 m/s, fast 0.3-0.9 m/s)."""
