@@ -51,8 +51,9 @@ from iapf_planner.params import default_params
 from iapf_planner.planner import Planner, PlannerInput
 from iapf_planner.progress import GoalApproachChecker
 from sim_world.metrics import barn_score, episode_metrics, optimistic_exploration_length_m, shortest_path_length_m
-from sim_world.random_worlds import (corridor_scenario, crowd_scenario, dead_end_scenario, maze_scenario,
-                                     random_scenario)
+from sim_world.random_worlds import (CROSSING_BANDS, DENSE_MOVING_BANDS, corridor_scenario, crossing_scenario,
+                                     crowd_scenario, dead_end_scenario, dense_clutter_scenario,
+                                     dense_moving_scenario, maze_scenario, random_scenario)
 from sim_world.scenario import Scenario, load_scenario
 
 from iapf_bringup import speed
@@ -89,6 +90,11 @@ _GENERATED = {
     "nested_u": lambda seed: random_scenario({**_NESTED, "seed": seed, "trap_curved": False}),
     "nested_c": lambda seed: random_scenario({**_NESTED, "seed": seed, "trap_curved": True}),
     "dead_end": lambda seed: dead_end_scenario({"seed": seed}),
+    "dense": lambda seed: dense_clutter_scenario({"seed": seed}),
+    "dense_moving": lambda seed: dense_moving_scenario({"seed": seed, **DENSE_MOVING_BANDS["slow"]}),
+    "dense_moving_fast": lambda seed: dense_moving_scenario({"seed": seed, **DENSE_MOVING_BANDS["fast"]}),
+    "crossing_slow": lambda seed: crossing_scenario({"seed": seed, **CROSSING_BANDS["slow"]}),
+    "crossing_fast": lambda seed: crossing_scenario({"seed": seed, **CROSSING_BANDS["fast"]}),
 }
 PLOT_WORLDS = ("u_trap_5_3", "corridor_0", "crowd_0", "trap_c_1", "maze_0", "nested_u_0", "dead_end_0")
 
@@ -96,7 +102,8 @@ PLOT_WORLDS = ("u_trap_5_3", "corridor_0", "crowd_0", "trap_c_1", "maze_0", "nes
 def load_world(name: str) -> Scenario:
     """A world by name: a scenario file under config/scenarios/, or ``<generator>_<seed>`` of
     :data:`_GENERATED` (``clutter``, ``trap_u``, ``trap_c``, ``corridor``, ``corridor_empty``, ``crowd``,
-    ``maze``, ``nested_u``, ``nested_c``, ``dead_end``) driven at :data:`RANDOM_SPEED_MPS`."""
+    ``maze``, ``nested_u``, ``nested_c``, ``dead_end``, ``dense``, ``dense_moving``, ``dense_moving_fast``,
+    ``crossing_slow``, ``crossing_fast``) driven at :data:`RANDOM_SPEED_MPS`."""
     prefix, _, seed = name.rpartition("_")
     if prefix in _GENERATED and seed.isdigit():
         scenario = _GENERATED[prefix](int(seed))
