@@ -14,7 +14,9 @@ nearest surface). Every query is a loop over points/beams x segments/circles in 
 (``@numba.njit(cache=True)``): at 200x real time a closed-loop step has about 500 us, and the same queries as
 numpy array expressions spend most of theirs on the per-call overhead of a few dozen small operations. The
 kernels evaluate the same IEEE operations in the same order as the array expressions did (no fastmath), and
-``error_model="numpy"`` lets a division by zero give inf/NaN (no hit) instead of raising.
+``error_model="numpy"`` lets a division by zero give inf/NaN (no hit) instead of raising. A scan of evenly
+spaced beams tests each circle only against the beams within its angular extent (dense cylinder fields,
+issue 11), with bit-identical ranges (see :func:`_raycast_kernel`).
 
 Sign convention of :meth:`Geometry.distance`: the unsigned distance to the nearest surface outside every
 solid, ``<= 0`` inside a solid circle or polygon (``-depth`` for circles, minus the distance to the nearest
@@ -181,12 +183,71 @@ def _inside_polygon_kernel(points, polygon_ax, polygon_ay, polygon_by, polygon_d
     return result
 
 
+_SIGHT_MARGIN_RAD = 1e-6
+"""Widening of a circle's angular extent seen from a ray origin, far above the rounding of the angles (~1e-16
+rad) and the tolerance of :func:`_even_step` (1e-9 rad), so that a beam left out misses the circle in exact
+arithmetic by a margin that rounding cannot undo."""
+
+
 @_KERNEL
-def _raycast_kernel(origin_x, origin_y, ux, uy, max_range_m, start_x, start_y, delta_x, delta_y, length_sq,
+def _even_step(angles):
+    """The step (rad) of evenly spaced beam angles (each within 1e-9 rad of ``angles[0] + index * step``), 0
+    when they are not evenly spaced, fewer than two, closer than 1e-6 rad or spread over more than two turns
+    (then the broad phase is of no use)."""
+    count = len(angles)
+    step = (angles[count - 1] - angles[0]) / (count - 1) if count > 1 else 0.0
+    if not 1e-6 <= abs(step) <= 4.0 * math.pi / (count - 1):
+        return 0.0
+    for b in range(count):
+        if not abs(angles[b] - (angles[0] + b * step)) <= 1e-9:
+            return 0.0
+    return step
+
+
+@_KERNEL
+def _circle_hit(b, ux, uy, wx, wy, offset_sq, ranges):
+    """Beam ``b`` against one circle (centre ``(wx, wy)`` from the origin, ``offset_sq`` = radius^2 - centre
+    distance^2): its entry (exit from inside) if ahead and nearer than ``ranges[b]``."""
+    projection = ux[b] * wx + uy[b] * wy
+    discriminant = offset_sq + projection * projection
+    if discriminant >= 0.0:
+        root = math.sqrt(discriminant)
+        entry = projection - root
+        along_beam = entry if entry >= 0.0 else projection + root
+        if along_beam >= 0.0 and along_beam < ranges[b]:
+            ranges[b] = along_beam
+
+
+@_KERNEL
+def _beams_in_sight(angles, step, centre_rad, half_rad, ux, uy, wx, wy, offset_sq, ranges):
+    """:func:`_circle_hit` for the evenly spaced beams (``step`` from :func:`_even_step`) whose angle, give or
+    take whole turns and one beam, lies within ``half_rad`` of ``centre_rad``."""
+    count = len(angles)
+    lowest, highest = min(angles[0], angles[count - 1]), max(angles[0], angles[count - 1])
+    first_turn = math.floor((lowest - centre_rad - half_rad) / (2.0 * math.pi))
+    last_turn = math.ceil((highest - centre_rad + half_rad) / (2.0 * math.pi))
+    for turn in range(first_turn, last_turn + 1):
+        low = (centre_rad - half_rad + 2.0 * math.pi * turn - angles[0]) / step
+        high = (centre_rad + half_rad + 2.0 * math.pi * turn - angles[0]) / step
+        first = max(int(math.ceil(min(low, high))) - 1, 0)
+        last = min(int(math.floor(max(low, high))) + 1, count - 1)
+        for b in range(first, last + 1):
+            _circle_hit(b, ux, uy, wx, wy, offset_sq, ranges)
+
+
+@_KERNEL
+def _raycast_kernel(origin_x, origin_y, angles, ux, uy, max_range_m, start_x, start_y, delta_x, delta_y, length_sq,
                     circles):
     """:meth:`Geometry.raycast` of checked inputs: per beam the nearest segment or circle entry (exit when the
     beam starts inside the circle) ahead of the origin, ``+inf`` beyond ``max_range_m``; segments and circles
-    farther than ``max_range_m`` are culled first."""
+    farther than ``max_range_m`` are culled first.
+
+    Broad phase for circles when the beams are evenly spaced (a lidar scan): a circle farther than twice its
+    radius is tested only against the beams within its angular extent ``asin(radius / distance)`` (+
+    :data:`_SIGHT_MARGIN_RAD`, + one beam) of its centre's direction (:func:`_beams_in_sight`); every other beam
+    misses it (beyond that angle the discriminant is negative, beyond 90 degrees the exit lies behind the
+    origin). The beams tested get the same arithmetic as without the broad phase, and a range is the least hit
+    over the tests, so the ranges are bit-identical; a scan costs O(circles + hits), not O(circles x beams)."""
     ranges = np.full(len(ux), math.inf)
     for i in range(len(start_x)):
         if _segment_distance(origin_x, origin_y, start_x[i], start_y[i], delta_x[i], delta_y[i],
@@ -200,21 +261,19 @@ def _raycast_kernel(origin_x, origin_y, ux, uy, max_range_m, start_x, start_y, d
             along_segment = (wx * uy[b] - wy * ux[b]) / denominator
             if along_beam >= 0.0 and along_segment >= 0.0 and along_segment <= 1.0 and along_beam < ranges[b]:
                 ranges[b] = along_beam
+    step = _even_step(angles)
     for k in range(len(circles)):
         wx, wy, radius = circles[k, 0] - origin_x, circles[k, 1] - origin_y, circles[k, 2]
         center_distance = math.hypot(wx, wy)
         if not center_distance - radius <= max_range_m:
             continue
         offset_sq = radius * radius - center_distance * center_distance
-        for b in range(len(ux)):
-            projection = ux[b] * wx + uy[b] * wy
-            discriminant = offset_sq + projection * projection
-            if discriminant >= 0.0:
-                root = math.sqrt(discriminant)
-                entry = projection - root
-                along_beam = entry if entry >= 0.0 else projection + root
-                if along_beam >= 0.0 and along_beam < ranges[b]:
-                    ranges[b] = along_beam
+        if step == 0.0 or center_distance <= 2.0 * radius:
+            for b in range(len(ux)):
+                _circle_hit(b, ux, uy, wx, wy, offset_sq, ranges)
+        else:
+            _beams_in_sight(angles, step, math.atan2(wy, wx), math.asin(radius / center_distance) + _SIGHT_MARGIN_RAD,
+                            ux, uy, wx, wy, offset_sq, ranges)
     for b in range(len(ux)):
         if ranges[b] > max_range_m:
             ranges[b] = math.inf
@@ -339,7 +398,7 @@ class Geometry:
         if not (np.isfinite(max_range_m) and max_range_m > 0.0):
             raise ValueError(f"max_range_m must be finite and > 0, got {max_range_m!r}")
         origin_x, origin_y = origin.tolist()
-        return _raycast_kernel(origin_x, origin_y, np.cos(angles), np.sin(angles), float(max_range_m),
+        return _raycast_kernel(origin_x, origin_y, angles, np.cos(angles), np.sin(angles), float(max_range_m),
                                *self._segment_arrays, self.circles)
 
     # ------------------------------------------------------------ line of sight

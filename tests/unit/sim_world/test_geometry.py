@@ -115,6 +115,27 @@ def test_raycast_matches_brute_force_marching():
         assert measured == pytest.approx(expected, abs=0.003)
 
 
+def test_a_scan_of_evenly_spaced_beams_is_bit_identical_to_casting_each_beam_alone():
+    # A whole evenly spaced scan takes the broad phase (each circle tested only against the beams within its
+    # angular extent); a single beam tests every circle. Origins far from, near, on and inside the circles,
+    # scans wrapped round +-pi by the yaw, ranges short and long: every reading must agree to the bit.
+    rng = np.random.default_rng(8)
+    circles = [Circle(rng.uniform(-4, 4, 2), radius) for radius in rng.choice([0.01, 0.075, 0.3, 1.5], 120)]
+    geometry = Geometry.from_shapes(circles + [box([6.0, 0.0], [0.5, 3.0], 0.3), Wall([[-6, -6], [6, -6]])])
+    origins = [rng.uniform(-5, 5, 2) for _ in range(20)]
+    origins += [c.center_xy + c.radius_m * f * np.array([math.cos(a), math.sin(a)])
+                for c, f, a in zip(circles[:12], [0.0, 0.5, 1.0, 1.5, 2.0, 2.0 + 1e-12] * 2, rng.uniform(-4, 4, 12))]
+    hits = 0
+    for origin in origins:
+        for count, yaw, range_m in ((360, rng.uniform(-20, 20), 5.0), (1440, math.pi, 30.0), (37, -0.3, 2.0)):
+            angles = yaw + np.linspace(-math.pi, math.pi, count, endpoint=False)
+            scan = geometry.raycast(origin, angles, range_m)
+            alone = np.array([geometry.raycast(origin, [angle], range_m)[0] for angle in angles])
+            assert np.array_equal(scan, alone)
+            hits += int(np.isfinite(scan).sum())
+    assert hits > 10000
+
+
 def test_zero_length_pieces_act_as_points():
     geometry = Geometry.from_shapes([Wall([[1.0, 1.0], [1.0, 1.0], [3.0, 1.0]]), Circle([0.0, 5.0], 1.0)])
     np.testing.assert_allclose(geometry.distance([[1.0, 2.5], [0.0, 1.0], [0.0, 3.5]]), [1.5, 1.0, 0.5])
