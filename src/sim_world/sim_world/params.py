@@ -1,5 +1,7 @@
-"""Parameters of the sim_world node and of the random world generator (schema rows, cross rules)."""
+"""Parameters of the sim_world node and of the world generators (schema rows, cross rules)."""
 from __future__ import annotations
+
+from dataclasses import replace
 
 from iapf_common.parameters import ParameterSpec
 
@@ -75,6 +77,15 @@ def _ordered(low: str, high: str):
             return f"{low} must not exceed {high}"
         return None
     return rule
+
+
+def _episode_rows(robot_radius_m: float, robot_note: str, goal_tolerance_m: float, timeout_s: float):
+    """The robot radius, goal tolerance, time step and timeout rows of a benchmark family."""
+    return [ParameterSpec("robot_radius_m", robot_radius_m, f"Robot body radius ({robot_note}).", 0.05, 5.0),
+            ParameterSpec("goal_tolerance_m", goal_tolerance_m, "Run succeeds when the robot centre is this close to "
+                          "the goal (m).", 0.01, 10.0),
+            ParameterSpec("dt_s", 0.1, "Episode time step (s).", 0.001, 1.0),
+            ParameterSpec("timeout_s", timeout_s, "Episode timeout (s).", 1.0, 1e5)]
 
 
 RANDOM_WORLD_PARAMETERS = [
@@ -204,6 +215,29 @@ DEAD_END_WORLD_PARAMETERS = [
 
 DEAD_END_WORLD_RULES = [_cells_fit_robot]
 
+
+def _lane_rows(walker: str, angle_max_rad: float, route_margin_m: float, clearance_m: float, clear_time_s: float):
+    """The lane rows of a crossing-traffic family (``sim_world.random_worlds.crossing_walkers``)."""
+    return [ParameterSpec("crossing_angle_max_rad", angle_max_rad, "Largest angle between a lane and the route's "
+                          "normal, drawn uniformly in +-this (0 = every lane perpendicular to the route) (rad).",
+                          0.0, 1.4),
+            ParameterSpec("lane_route_margin_m", route_margin_m, "Lanes cross the start-goal line between start + "
+                          "this and goal - this (m).", 0.0, 100.0),
+            ParameterSpec("start_clearance_m", clearance_m, f"No {walker} comes closer than this body clearance to "
+                          "the robot's start disc during the first start_clear_time_s (redrawn otherwise) (m).",
+                          0.0, 20.0),
+            ParameterSpec("start_clear_time_s", clear_time_s, "How long the start stays clear (s).", 0.0, 1000.0),
+            ParameterSpec("max_attempts", 50, f"Redraws of a {walker} that comes too close to the start before it "
+                          "is dropped.", 1, 10000)]
+
+
+
+def _distance_band(name: str, defaults_m: tuple[float, float], what: str):
+    """``<name>_min_m`` and ``<name>_max_m`` rows: the band a distance (``what``) is drawn in, 0.1-50 m."""
+    return [ParameterSpec(f"{name}_{end}_m", default, f"{word} {what}; drawn uniformly in the band (m).", 0.1, 50.0)
+            for end, default, word in zip(("min", "max"), defaults_m, ("Shortest", "Longest"))]
+
+
 DENSE_CLUTTER_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the dense-clutter generator (same seed, same world); it draws the fill "
                   "share, the smoothing passes, the cells and the start and goal.", 0, 2**31 - 1),
@@ -225,19 +259,12 @@ DENSE_CLUTTER_PARAMETERS = [
                   "8 neighbours are occupied (BARN: fewer than 2); in between it keeps its state.", 0, 8),
     ParameterSpec("cylinder_radius_m", 0.075, "Radius of the cylinder standing in every occupied cell with a free "
                   "neighbour (m).", 0.01, 1.0),
-    ParameterSpec("start_distance_min_m", 2.0, "Shortest distance from the start to the field's entry edge (m).",
-                  0.1, 50.0),
-    ParameterSpec("start_distance_max_m", 3.0, "Longest distance from the start to the field's entry edge (m).",
-                  0.1, 50.0),
-    ParameterSpec("goal_distance_min_m", 3.0, "Shortest distance from the field's exit edge to the goal (m).",
-                  0.1, 50.0),
-    ParameterSpec("goal_distance_max_m", 4.0, "Longest distance from the field's exit edge to the goal (m).",
-                  0.1, 50.0),
+    *_distance_band("start_distance", (2.0, 3.0), "distance from the start to the field's entry edge"),
+    *_distance_band("goal_distance", (3.0, 4.0), "distance from the field's exit edge to the goal"),
     ParameterSpec("lateral_offset_max_m", 1.0, "Largest offset of the start and of the goal (each drawn) from the "
                   "field's centre line (m).", 0.0, 50.0),
     ParameterSpec("end_wall_margin_m", 1.0, "Distance from the start to the hall's back wall and from the goal to "
                   "its front wall (m).", 0.1, 50.0),
-    ParameterSpec("robot_radius_m", 0.3, "Robot body radius (issue 11's small robot: 0.3 m).", 0.05, 5.0),
     ParameterSpec("max_speed_mps", 2.0, "Simulated robot's top speed (m/s); also BARN's OT = shortest path / "
                   "top speed.", 0.01, 20.0),
     ParameterSpec("max_accel_mps2", 2.0, "Simulated robot's acceleration limit, braking included (m/s^2): 0 to "
@@ -252,10 +279,7 @@ DENSE_CLUTTER_PARAMETERS = [
                   "robot_radius_m + clearance_margin_m - half a cell from every surface are free, so a passage of "
                   "2 (r + margin) is always found and one narrower than 2 (r + margin) - resolution never.",
                   0.005, 0.5),
-    ParameterSpec("goal_tolerance_m", 1.0, "Run succeeds when the robot centre is this close to the goal (m).",
-                  0.01, 10.0),
-    ParameterSpec("dt_s", 0.1, "Episode time step (s).", 0.001, 1.0),
-    ParameterSpec("timeout_s", 100.0, "Episode timeout (s).", 1.0, 1e5),
+    *_episode_rows(0.3, "issue 11's small robot: 0.3 m", 1.0, 100.0),
 ]
 
 
@@ -297,30 +321,24 @@ DENSE_CLUTTER_RULES = [_ordered("fill_min", "fill_max"), _ordered("smoothing_pas
                        _ordered("goal_distance_min_m", "goal_distance_max_m"), _survival_below_birth,
                        _cylinders_fit_cells, _start_clear_of_field, _offsets_fit_hall, _end_walls_clear_of_robot]
 
+
+def _with_defaults(specs, **defaults):
+    """The rows of ``specs`` named in ``defaults``, each with that default."""
+    by_name = {spec.name: spec for spec in specs}
+    return [replace(by_name[name], default=value) for name, value in defaults.items()]
+
+
 CROSSING_WORLD_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the crossing-traffic generator (same seed, same lanes and phases).",
                   0, 2**31 - 1),
     ParameterSpec("width_m", 24.0, "Field extent along the route (x) (m).", 6.0, 200.0),
-    ParameterSpec("height_m", 24.0, "Field extent across the route (y) (m).", 6.0, 200.0),
     ParameterSpec("route_margin_m", 2.0, "Start at (route_margin_m, height / 2), goal at (width - route_margin_m, "
                   "height / 2) (issue 12: (2, 12) to (22, 12)) (m).", 0.5, 100.0),
     ParameterSpec("pedestrian_count", 8, "Pedestrians walking back and forth on lanes across the route.", 1, 100),
-    ParameterSpec("pedestrian_radius_m", 0.3, "Pedestrian body radius (m).", 0.05, 2.0),
-    ParameterSpec("pedestrian_speed_min_mps", 0.2, "Slowest pedestrian (m/s); a speed is drawn per pedestrian.",
-                  0.01, 5.0),
-    ParameterSpec("pedestrian_speed_max_mps", 0.5, "Fastest pedestrian (m/s).", 0.01, 5.0),
-    ParameterSpec("crossing_angle_max_rad", 0.7853981633974483, "Largest angle between a lane and the route's "
-                  "normal, drawn uniformly in +-this (0 = every lane perpendicular to the route).", 0.0, 1.4),
-    ParameterSpec("lane_route_margin_m", 1.0, "Lanes cross the route between start + this and goal - this (m).",
-                  0.0, 100.0),
-    ParameterSpec("start_clearance_m", 0.5, "No pedestrian comes closer than this body clearance to the robot's "
-                  "start disc during the first start_clear_time_s (redrawn otherwise) (m).", 0.0, 20.0),
-    ParameterSpec("start_clear_time_s", 10.0, "How long the start stays clear (s).", 0.0, 1000.0),
-    ParameterSpec("robot_radius_m", 0.5, "Robot body radius (paper Table 1: 0.5 m).", 0.05, 5.0),
-    ParameterSpec("dt_s", 0.1, "Episode time step (s).", 0.001, 1.0),
-    ParameterSpec("timeout_s", 150.0, "Episode timeout (s).", 1.0, 1e5),
-    ParameterSpec("max_attempts", 50, "Redraws of a pedestrian that comes too close to the start before it is "
-                  "dropped.", 1, 10000),
+    *_with_defaults(CROWD_WORLD_PARAMETERS, height_m=24.0, pedestrian_radius_m=0.3, pedestrian_speed_min_mps=0.2,
+                    pedestrian_speed_max_mps=0.5),
+    *_lane_rows("pedestrian", 0.7853981633974483, 1.0, 0.5, 10.0),
+    *_episode_rows(0.5, "paper Table 1: 0.5 m", 0.3, 150.0),
 ]
 
 
@@ -345,15 +363,7 @@ DENSE_MOVING_PARAMETERS = DENSE_CLUTTER_PARAMETERS + [
                   "family's slow band: 0.2 m/s over its 0.5 m/s robot).", 0.01, 10.0),
     ParameterSpec("moving_speed_max_ratio", 1.0, "Fastest moving cylinder over reference_speed_mps (slow band: up "
                   "to the reference speed; the fast band goes to 1.8).", 0.01, 10.0),
-    ParameterSpec("crossing_angle_max_rad", 0.5235987755982988, "Largest angle between a lane and the route's "
-                  "normal, drawn in +-this (rad).", 0.0, 1.4),
-    ParameterSpec("lane_route_margin_m", 0.5, "Lanes cross the route between start + this and goal - this (m).",
-                  0.0, 50.0),
-    ParameterSpec("start_clearance_m", 0.3, "No moving cylinder comes closer than this body clearance to the "
-                  "robot's start disc during the first start_clear_time_s (redrawn otherwise) (m).", 0.0, 20.0),
-    ParameterSpec("start_clear_time_s", 5.0, "How long the start stays clear (s).", 0.0, 1000.0),
-    ParameterSpec("max_attempts", 50, "Redraws of a moving cylinder that comes too close to the start before it "
-                  "is dropped.", 1, 10000),
+    *_lane_rows("moving cylinder", 0.5235987755982988, 0.5, 0.3, 5.0),
 ]
 
 DENSE_MOVING_RULES = DENSE_CLUTTER_RULES + [_ordered("moving_speed_min_ratio", "moving_speed_max_ratio")]

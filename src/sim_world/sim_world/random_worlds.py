@@ -684,7 +684,7 @@ def crossing_scenario(values: Optional[Mapping[str, Any]] = None) -> Scenario:
                      f"{min(speeds, default=0.0):.2f}-{max(speeds, default=0.0):.2f} m/s"),
         world=World([], pedestrians, StaticMotion(goal), Bounds(0.0, width, 0.0, height)),
         robot=RobotConfig((float(start[0]), float(start[1]), 0.0), p["robot_radius_m"], RobotLimits()),
-        dt_s=p["dt_s"], timeout_s=p["timeout_s"], goal_tolerance_m=0.3, planner_overrides={},
+        dt_s=p["dt_s"], timeout_s=p["timeout_s"], goal_tolerance_m=p["goal_tolerance_m"], planner_overrides={},
     )
 
 
