@@ -19,6 +19,7 @@ from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
 from uwb_lidar_sim.uwb_model import UwbConfig, UwbRangingModel, solve_position
 
 from iapf_bringup.headless import load_config, run_headless
+from iapf_bringup.speed import microseconds_per_call
 
 CASES = (("experiment_arena", "iapf"), ("experiment_arena", "apf"), ("collinear_5_3", "iapf"),
          ("collinear_5_3", "apf"))
@@ -51,17 +52,6 @@ def _free_poses(scenario, count: int, seed: int = 3) -> np.ndarray:
     candidates = rng.uniform(low, high, size=(20 * count, 2))
     free = candidates[scenario.world.static_geometry.distance(candidates) > 0.4][:count]
     return np.column_stack([free, rng.uniform(-np.pi, np.pi, len(free))])
-
-
-def _microseconds_per_call(function, arguments, passes: int = 5) -> float:
-    """Mean time per call of the fastest of ``passes`` passes over ``arguments`` (robust to a shared machine)."""
-    best_s = float("inf")
-    for _ in range(passes):
-        start = time.perf_counter()
-        for argument in arguments:
-            function(*argument)
-        best_s = min(best_s, time.perf_counter() - start)
-    return 1e6 * best_s / len(arguments)
 
 
 def components() -> None:
@@ -103,7 +93,7 @@ def components() -> None:
     print(f"components (experiment_arena, {len(poses)} free poses, mean "
           f"{np.mean([len(p) for p in points]):.0f} scan points):")
     for label, function, arguments in rows:
-        print(f"  {label:38s} {_microseconds_per_call(function, arguments):7.1f} us/call")
+        print(f"  {label:38s} {microseconds_per_call(function, arguments):7.1f} us/call")
 
 
 def main() -> None:

@@ -1,5 +1,6 @@
 """Speed measurements shared by ``benchmark_suite`` (its results page) and ``benchmarks/``: the IK cost of both
-legs per control step and the real-time factor of the in-process node graph, each in one call.
+legs per control step and the real-time factor of the in-process node graph, each in one call, and the cost per
+call of a function.
 """
 from __future__ import annotations
 
@@ -17,6 +18,18 @@ from iapf_common.parameters import validate
 
 CONTROL_PERIOD_S = 0.1
 """The planner's and the kinematics node's control period (paper: 0.1 s sampling time)."""
+
+
+def microseconds_per_call(function, arguments, passes: int = 5) -> float:
+    """Mean time per call (us) of ``function(*argument)`` over ``arguments``, the fastest of ``passes`` passes
+    (robust to a shared machine)."""
+    best_s = float("inf")
+    for _ in range(passes):
+        start = time.perf_counter()
+        for argument in arguments:
+            function(*argument)
+        best_s = min(best_s, time.perf_counter() - start)
+    return 1e6 * best_s / len(arguments)
 
 
 def ik_step_times_s(steps: int = 600) -> np.ndarray:

@@ -1,0 +1,105 @@
+"""Headless real-time factor of IAPF and IAPF + guidance in the dense-clutter family (issue 11).
+
+Runs the headless closed loop (iapf_bringup.headless.run_headless: lidar, UWB and odometry in the loop) of a few
+dense-clutter worlds (sim_world.random_worlds.dense_clutter_world: training seeds with the most cylinders and a
+sparse one, plus a field drawn at an initial fill of 0.35, about 300 cylinders as in issue 11's measurement,
+not solvable for the robot but a fair load) with the small robot of issue 11 (radius 0.3 m and the scaled
+geometry of src/iapf_planner/README.md's rules: S 0.35, rho0 0.8, R0 1.2, obstacle resolution 0.1, stop margin
+0.03; the guidance grid over the world's bounds, as the suite sets it). Prints per run the sim seconds per wall
+second, the wall time per step of the sensors (sim side) and of the controller (planner pipeline), and for the
+guided runs the guidance's share of the 0.1 s control period (mean) and its longest step, then the ratios of the
+whole set, over wall time and over the process's CPU time (sim seconds per CPU second: what the loop reaches with
+a core to itself; on a shared machine the wall figure drops with the load). Targets (issue 11): IAPF + guidance
+>= 100x real time, guidance within 5 % of the control period.
+Then the cost per call of the sim-side queries at free poses in the densest field (best of 5 passes).
+Usage: python benchmarks/bench_dense.py [sim seconds per run, default 30]
+"""
+import sys
+import time
+
+import numpy as np
+
+from iapf_bringup.headless import grid_overrides, load_config, run_headless
+from iapf_bringup.speed import microseconds_per_call
+from iapf_bringup.suite import RANDOM_SPEED_MPS
+from sim_world.random_worlds import dense_clutter_world
+from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
+from uwb_lidar_sim.params import anchors_xy
+from uwb_lidar_sim.uwb_model import UwbConfig, UwbRangingModel, solve_position
+
+SMALL_ROBOT = {"robot_radius_m": 0.3, "S_m": 0.35, "rho0_m": 0.8, "R0_m": 1.2, "obstacle_resolution_m": 0.1,
+               "stop_zone_margin_m": 0.03, "robot_speed_mps": RANDOM_SPEED_MPS}
+WORLDS = (("dense_163", {"seed": 163}), ("dense_123", {"seed": 123}), ("dense_3", {"seed": 3}),
+          ("fill_0.35", {"seed": 0, "fill_min": 0.35, "fill_max": 0.35}))
+"""Training seeds 163 and 123 (166 and 161 cylinders, the most of the training split), 3 (31), and a 0.35 fill."""
+CONTROL_PERIOD_S = 0.1
+
+
+def closed_loop(sim_s: float) -> None:
+    totals = {"iapf": [0.0, 0.0, 0.0], "iapf_guided": [0.0, 0.0, 0.0]}
+    guidance_s = []
+    for name, values in WORLDS:
+        scenario = dense_clutter_world(values).scenario
+        for algorithm in totals:
+            overrides = {**SMALL_ROBOT, **(grid_overrides(scenario) if algorithm == "iapf_guided" else {})}
+            began, began_cpu = time.perf_counter(), time.process_time()
+            run = run_headless(scenario, algorithm, overrides, timeout_s=sim_s)
+            wall_s, cpu_s = time.perf_counter() - began, time.process_time() - began_cpu
+            result = run.result
+            run_sim_s = float(result.times_s[-1])
+            for index, value in enumerate((run_sim_s, wall_s, cpu_s)):
+                totals[algorithm][index] += value
+            line = (f"{name:10s} {len(scenario.world.static_shapes):3d} cyl {algorithm:11s} {result.outcome:12s} "
+                    f"sim {run_sim_s:5.1f} s wall {wall_s:5.2f} s -> {run_sim_s / wall_s:6.1f}x "
+                    f"(cpu {run_sim_s / cpu_s:6.1f}x) | sensors "
+                    f"{1e3 * np.mean(result.sensor_times_s):5.2f} ms/step, controller "
+                    f"{1e3 * np.mean(result.controller_times_s):5.2f} ms/step")
+            if len(run.guidance_times_s):
+                guidance_s.append(run.guidance_times_s)
+                line += (f", guidance {100.0 * np.mean(run.guidance_times_s) / CONTROL_PERIOD_S:4.1f} % of the "
+                         f"period (max {1e3 * np.max(run.guidance_times_s):5.1f} ms)")
+            print(line, flush=True)
+    rates = {algorithm: (sim / wall, sim / cpu) for algorithm, (sim, wall, cpu) in totals.items()}
+    share = 100.0 * float(np.mean(np.concatenate(guidance_s))) / CONTROL_PERIOD_S
+    print(f"overall: IAPF {rates['iapf'][0]:.1f}x (cpu {rates['iapf'][1]:.1f}x), IAPF + guidance "
+          f"{rates['iapf_guided'][0]:.1f}x (cpu {rates['iapf_guided'][1]:.1f}x) real time (guided / IAPF "
+          f"{rates['iapf_guided'][0] / rates['iapf'][0]:.2f}; target >= 100x); guidance {share:.1f} % of the control "
+          f"period (target <= 5 %)")
+
+
+def components(count: int = 200) -> None:
+    scenario = dense_clutter_world(dict(WORLDS[-1][1])).scenario
+    config = load_config(scenario, SMALL_ROBOT)
+    geometry = scenario.world.geometry_at(0.0)
+    rng = np.random.default_rng(3)
+    bounds = scenario.world.bounds
+    candidates = rng.uniform((bounds.x_min_m, bounds.y_min_m), (bounds.x_max_m, bounds.y_max_m), (20 * count, 2))
+    free = candidates[geometry.distance(candidates) > 0.3][:count]
+    poses = np.column_stack([free, rng.uniform(-np.pi, np.pi, len(free))])
+    lidar = LidarModel(LidarConfig.from_params(config.lidar), seed=0)
+    anchors = anchors_xy(config.uwb)
+    uwb_config = UwbConfig.from_params(config.uwb)
+    tag = UwbRangingModel(anchors, uwb_config, seed=0)
+    ranges = [tag.measure(pose[:2], geometry).ranges_m for pose in poses]
+    rows = (("Geometry.raycast (360 beams, 5 m)", geometry.raycast,
+             [(pose[:2], pose[2] + lidar.beam_angles_rad, 5.0) for pose in poses]),
+            ("LidarModel.scan", lidar.scan, [(geometry, pose) for pose in poses]),
+            ("Geometry.distance (1 point)", geometry.distance, [(pose[:2],) for pose in poses]),
+            ("Geometry.blocked_pairs (the anchors' sights)", geometry.blocked_pairs,
+             [(anchors, np.repeat(pose[None, :2], len(anchors), axis=0)) for pose in poses]),
+            ("UwbRangingModel.measure", tag.measure, [(pose[:2], geometry) for pose in poses]),
+            ("solve_position", solve_position,
+             [(anchors, reading, uwb_config.range_noise_std_m, uwb_config.outlier_threshold_sigma)
+              for reading in ranges]))
+    print(f"components ({WORLDS[-1][0]}: {len(geometry.circles)} cylinders, {len(poses)} free poses):")
+    for label, function, arguments in rows:
+        print(f"  {label:45s} {microseconds_per_call(function, arguments):7.1f} us/call")
+
+
+def main() -> None:
+    closed_loop(float(sys.argv[1]) if len(sys.argv) > 1 else 30.0)
+    components()
+
+
+if __name__ == "__main__":
+    main()
