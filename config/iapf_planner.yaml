@@ -111,6 +111,18 @@ iapf_planner:
     tracker_smoothing: 0.5
     # Tracker: clusters wider than this are walls, kept static. [min 0.05, max 20]
     tracker_max_extent_m: 1.2
+    # Tracker: a cluster moves only once its centroid went one way over this many scans (0 = every matched cluster
+    # reports its velocity); static clusters whose visible part changes otherwise read as moving in clutter. [min 0,
+    # max 100]
+    tracker_confirm_scans: 4
+    # Tracker confirmation: net speed over the window at least this. [min 0, max 10]
+    tracker_confirm_speed_mps: 0.1
+    # Tracker confirmation: net displacement over the window at least this fraction of the path of the centroid.
+    # [min 0, max 1]
+    tracker_confirm_straightness: 0.6
+    # Frame the tracker differences the scan points in: 'odom' (wheel odometry: drifts slowly, never jumps) or 'map'
+    # (the fused pose, which every UWB fix corrects: static clusters then seem to move). [one of odom|map]
+    tracking_frame: "odom"
     # Points within this distance of the UWB Tag1 take the tag's velocity and acceleration. [min 0.01, max 5]
     tag_radius_m: 0.5
     # Laser mount in base_link: x (the lidar_sim mount_x_m). [min -5, max 5]
@@ -161,6 +173,26 @@ iapf_planner:
     # Stopping bound: time from an obstacle's appearance to the start of braking (scan age + one control period).
     # [min 0, max 5]
     stopping_reaction_time_s: 0.3
+    # Eqs 23-26's moving-obstacle repulsion: 'approach' = a push away along the line from the obstacle, in
+    # proportion to the approach speed and acceleration; 'miss' = a push along the miss direction, sideways to the
+    # relative velocity, for obstacles on a course closer than S within evasion_horizon_s (fields.py, README 'Moving
+    # obstacles'). [one of approach|miss]
+    moving_obstacle_term: "miss"
+    # Safety: when the commanded twist would meet a moving obstacle (tracked or Tag1 scan points moving on at their
+    # velocity) within evasion_horizon_s, take the closest twist of the dynamic window that does not, so the robot
+    # never stops in a moving obstacle's lane (evasion.py).
+    evasion_enabled: true
+    # Evasion: prediction horizon of the time to collision. [min 0.2, max 20]
+    evasion_horizon_s: 4.0
+    # Evasion: clearance kept from a moving obstacle's predicted points, beyond the body radius. [min 0, max 5]
+    # Derived: 0.2 x S_m.
+    # evasion_margin_m: 0.2
+    # Evasion: the predicted obstacle grows by this much per second of prediction (the error of a tracked or Tag1
+    # velocity). [min 0, max 5]
+    evasion_velocity_uncertainty_mps: 0.1
+    # Evasion: scan points faster than this count as moving (above the tracker's noise on static clusters). [min 0,
+    # max 5]
+    evasion_moving_speed_mps: 0.15
     # Safety: no-progress detection, bounded recoveries, then failure (Nav2 progress checker semantics).
     progress_checker_enabled: true
     # Progress checker: distance the robot must move from its baseline within movement_time_allowance_s. [min 0.01,

@@ -33,6 +33,9 @@ iapf_planner:
     slowdown_zone_margin_m: 0.3
     stopping_bound_enabled: false
     evasion_enabled: false
+    moving_obstacle_term: "approach"
+    tracking_frame: "map"
+    tracker_confirm_scans: 0
     required_movement_radius_m: 0.5
     required_approach_m: 0.5
     backoff_distance_m: 0.3

@@ -4,19 +4,25 @@ Not in Tang et al. (Sensors 2024). Eqs 23-26 react to an obstacle's motion throu
 gives no guarantee, and a safety layer that only stops (Nav2's collision monitor, the zones and the stopping
 bound of :mod:`iapf_planner.collision_monitor`) is no answer to an obstacle that approaches from behind or
 the side: a robot that stops in a pedestrian's lane is hit. This is a velocity obstacle (Fiorini & Shiller
-1998) for a unicycle that the obstacles do not avoid, evaluated by sampling:
+1998) for a unicycle that the obstacles do not avoid, evaluated on motion primitives:
 
 * each moving obstacle point (scan points with a tracked or Tag1 velocity, base_link) moves on at its velocity;
-* a candidate twist is held over ``horizon_s``: the robot follows it from its current twist within its
-  acceleration limits; its time to collision is the first instant the disc of ``radius_m`` (body + margin)
-  reaches a predicted point (:func:`times_to_collision`); the disc grows by ``velocity_uncertainty_mps`` per
-  second of prediction, as a velocity estimated from a few scans or UWB fixes is that far off (measured: the
-  tracker and Tag1 lag a pedestrian's speed by 0.1-0.3 m/s);
-* the commanded twist is kept when it has no collision within the horizon; otherwise the candidate of the
-  dynamic window (speeds from backing up to the top speed, turn rates both ways) that has none and is closest
-  to the command is taken, or, when every candidate collides, the one that collides last
-  (:func:`evasive_twist`). Stopping is a candidate like any other, so the robot stops only where stopping is
-  safe. Static obstacles keep their stopping bound (the candidate's speed is capped by it along its own arc).
+  its disc grows by ``velocity_uncertainty_mps`` per second of prediction (a velocity estimated from a few scans
+  or UWB fixes is that far off);
+* a primitive is a speed and a heading change (up to a half turn either way): the robot turns toward the new
+  heading (the planner's heading control: ``heading_gain``, the turn-rate and acceleration limits) while it
+  changes to the speed, then holds both; its time to collision is the first instant the disc of ``radius_m``
+  (body + margin) reaches a predicted point within ``horizon_s`` (:func:`times_to_collision`). Unlike a twist
+  held constant, a primitive can leave a lane sideways and go on straight, which is how a robot slower than a
+  pedestrian gets out of its way (running ahead of it only delays the hit);
+* while moving points are in sight, the least costly collision-free primitive is taken, the command itself
+  being one: its distance to the command plus ``commitment`` times its distance to the primitive taken at the
+  previous step (an evasion that changes its mind every step, or hands back to the planner and takes over again,
+  leaves the robot where it was; so an evasion eases back into the command). When every primitive collides, the
+  one that comes least deep into the predicted obstacle over the horizon (largest minimum clearance) is taken:
+  colliding last would favour running ahead of a faster walker. Its first twist is the command
+  (:func:`evasive_twist`). Stopping is a primitive like any other, so the robot stops only where stopping is
+  safe. Static obstacles keep their stopping bound (a primitive's speed is capped by it along its first arc).
 """
 from __future__ import annotations
 
@@ -31,8 +37,9 @@ from iapf_planner.collision_monitor import free_distance_m, stopping_speed_mps
 
 @dataclass(frozen=True)
 class EvasionLimits:
-    """The robot's disc (body + margin, m), its limits, the prediction horizon and step (s), and the candidate
-    grid (``speed_count`` speeds from ``-backup_ratio * max_speed`` to ``max_speed``, ``turn_count`` turn rates)."""
+    """The robot's disc (body + margin, m), its limits and heading gain, the prediction horizon and step (s),
+    and the primitives (``speed_count`` speeds from ``-backup_ratio * max_speed`` to ``max_speed``,
+    ``turn_count`` heading changes in [-pi, pi])."""
 
     radius_m: float
     max_speed_mps: float
@@ -41,83 +48,108 @@ class EvasionLimits:
     max_turn_rate_radps: float
     max_angular_accel_radps2: float
     horizon_s: float
-    velocity_uncertainty_mps: float = 0.2
+    velocity_uncertainty_mps: float = 0.1
+    heading_gain: float = 2.0
     step_s: float = 0.1
-    speed_count: int = 9
-    turn_count: int = 11
+    speed_count: int = 7
+    turn_count: int = 13
     backup_ratio: float = 0.5
+    commitment: float = 0.5
 
-    def candidates(self) -> np.ndarray:
-        """The (K, 2) twists ``(v, omega)`` of the dynamic window."""
-        speeds = np.linspace(-self.backup_ratio * self.max_speed_mps, self.max_speed_mps, self.speed_count)
-        turns = np.linspace(-self.max_turn_rate_radps, self.max_turn_rate_radps, self.turn_count)
-        return np.array([(v, w) for v in np.append(speeds, 0.0) for w in np.append(turns, 0.0)])
+    def primitives(self) -> np.ndarray:
+        """The (K, 2) primitives ``(speed m/s, heading change rad)``, stopping included."""
+        speeds = np.append(np.linspace(-self.backup_ratio * self.max_speed_mps, self.max_speed_mps,
+                                       self.speed_count), 0.0)
+        turns = np.append(np.linspace(-math.pi, math.pi, self.turn_count), 0.0)
+        return np.array([(v, turn) for v in speeds for turn in turns])
+
+    def first_twist(self, primitive) -> tuple[float, float]:
+        """The twist a primitive commands now: its speed, the heading control's turn rate."""
+        return float(primitive[0]), _clamp(self.heading_gain * float(primitive[1]), self.max_turn_rate_radps)
 
 
-def times_to_collision(candidates: np.ndarray, v_mps: float, omega_radps: float, points_base: np.ndarray,
-                       velocity_base: np.ndarray, limits: EvasionLimits) -> np.ndarray:
-    """Time (s) until the robot, following each candidate twist (K, 2) from its current twist, first touches a
-    moving point (M, 2) moving at its velocity (M, 2), both in the current base_link; ``inf`` beyond the
-    horizon."""
-    return _times_to_collision(np.ascontiguousarray(candidates, dtype=float), float(v_mps), float(omega_radps),
+def _clamp(value: float, limit: float) -> float:
+    return min(max(value, -limit), limit)
+
+
+def times_to_collision(primitives: np.ndarray, v_mps: float, omega_radps: float, points_base: np.ndarray,
+                       velocity_base: np.ndarray, limits: EvasionLimits) -> tuple[np.ndarray, np.ndarray]:
+    """Time (s) until the robot, following each primitive (K, 2) from its current twist, first touches a
+    moving point (M, 2) moving at its velocity (M, 2), both in the current base_link (``inf`` beyond the
+    horizon), and its smallest clearance (m, negative inside) from the grown disc over the horizon."""
+    return _times_to_collision(np.ascontiguousarray(primitives, dtype=float), float(v_mps), float(omega_radps),
                                np.ascontiguousarray(points_base, dtype=float).reshape(-1, 2),
                                np.ascontiguousarray(velocity_base, dtype=float).reshape(-1, 2),
                                limits.radius_m, limits.velocity_uncertainty_mps, limits.max_accel_mps2,
-                               limits.max_decel_mps2, limits.max_angular_accel_radps2, limits.horizon_s,
-                               limits.step_s)
+                               limits.max_decel_mps2, limits.max_turn_rate_radps, limits.max_angular_accel_radps2,
+                               limits.heading_gain, limits.horizon_s, limits.step_s)
 
 
 @numba.njit(cache=True)
-def _times_to_collision(candidates, v0, w0, points, velocity, radius, growth, accel, decel, angular_accel, horizon,
-                        step):
-    result = np.full(len(candidates), np.inf)
+def _times_to_collision(primitives, v0, w0, points, velocity, radius, growth, accel, decel, turn_rate,
+                        angular_accel, heading_gain, horizon, step):
+    result = np.full(len(primitives), np.inf)
+    clearance = np.full(len(primitives), np.inf)
     steps = int(math.ceil(horizon / step - 1e-9))
-    for k in range(len(candidates)):
+    for k in range(len(primitives)):
+        target_v, target_yaw = primitives[k, 0], primitives[k, 1]
         x = y = yaw = 0.0
         v, w = v0, w0
         for n in range(1, steps + 1):
-            braking = abs(candidates[k, 0]) < abs(v) or candidates[k, 0] * v < 0.0
+            braking = abs(target_v) < abs(v) or target_v * v < 0.0
             dv = (decel if braking else accel) * step
-            v += min(max(candidates[k, 0] - v, -dv), dv)
+            v += min(max(target_v - v, -dv), dv)
+            wanted = min(max(heading_gain * (target_yaw - yaw), -turn_rate), turn_rate)
             dw = angular_accel * step
-            w += min(max(candidates[k, 1] - w, -dw), dw)
+            w += min(max(wanted - w, -dw), dw)
             yaw += w * step
             x += v * math.cos(yaw) * step
             y += v * math.sin(yaw) * step
             t = n * step
-            radius_sq = (radius + growth * t) ** 2
-            hit = False
+            reach = radius + growth * t
+            nearest_sq = np.inf
             for j in range(len(points)):
                 dx = points[j, 0] + velocity[j, 0] * t - x
                 dy = points[j, 1] + velocity[j, 1] * t - y
-                if dx * dx + dy * dy < radius_sq:
-                    hit = True
-                    break
-            if hit:
+                nearest_sq = min(nearest_sq, dx * dx + dy * dy)
+            gap = math.sqrt(nearest_sq) - reach
+            clearance[k] = min(clearance[k], gap)
+            if gap < 0.0 and result[k] == np.inf:
                 result[k] = t
-                break
-    return result
+    return result, clearance
+
+
+def _command_primitive(v_cmd_mps: float, omega_cmd_radps: float, limits: EvasionLimits) -> np.ndarray:
+    """The primitive that continues a twist: its speed and the heading change its turn rate asks for."""
+    return np.array([v_cmd_mps, omega_cmd_radps / limits.heading_gain])
 
 
 def evasive_twist(v_cmd_mps: float, omega_cmd_radps: float, v_mps: float, omega_radps: float,
                   moving_points_base: np.ndarray, moving_velocity_base: np.ndarray, static_points_base: np.ndarray,
                   limits: EvasionLimits, decel_mps2: float, reaction_time_s: float) -> tuple[float, float, bool]:
-    """The commanded twist when it does not collide with a moving point within the horizon, else the closest
-    candidate that does not (or the one colliding last); ``True`` when it evaded. Each candidate's speed is
-    first capped by the stopping bound on the static points along its own arc."""
+    """The commanded twist when it does not collide with a moving point within the horizon, else the first
+    twist of the best primitive (module docstring); ``True`` when it evaded. ``(v_mps, omega_radps)`` is the
+    robot's twist now (the previous command)."""
     if len(moving_points_base) == 0:
         return v_cmd_mps, omega_cmd_radps, False
-    command = np.array([[v_cmd_mps, omega_cmd_radps]])
-    if math.isinf(times_to_collision(command, v_mps, omega_radps, moving_points_base, moving_velocity_base,
-                                     limits)[0]):
-        return v_cmd_mps, omega_cmd_radps, False
-    candidates = limits.candidates()
-    for row in candidates:
+    command = _command_primitive(v_cmd_mps, omega_cmd_radps, limits)
+    primitives = np.vstack([command, limits.primitives()])
+    for row in primitives[1:]:
         if row[0]:
-            free_m = free_distance_m(static_points_base, limits.radius_m, row[0], row[1])
+            free_m = free_distance_m(static_points_base, limits.radius_m, row[0], limits.first_twist(row)[1])
             row[0] = math.copysign(min(abs(row[0]), stopping_speed_mps(free_m, decel_mps2, reaction_time_s)), row[0])
-    ttc = times_to_collision(candidates, v_mps, omega_radps, moving_points_base, moving_velocity_base, limits)
-    distance = (np.abs(candidates[:, 0] - v_cmd_mps) / limits.max_speed_mps
-                + np.abs(candidates[:, 1] - omega_cmd_radps) / limits.max_turn_rate_radps)
-    best = int(np.lexsort((distance, -np.minimum(ttc, limits.horizon_s)))[0])
-    return float(candidates[best, 0]), float(candidates[best, 1]), True
+    ttc, clearance = times_to_collision(primitives, v_mps, omega_radps, moving_points_base, moving_velocity_base,
+                                        limits)
+    previous = _command_primitive(v_mps, omega_radps, limits)
+    cost = _distance(limits, primitives, command) + limits.commitment * _distance(limits, primitives, previous)
+    free = np.isinf(ttc)
+    best = int(np.argmin(np.where(free, cost, np.inf))) if free.any() else int(np.argmax(clearance))
+    if best == 0:
+        return v_cmd_mps, omega_cmd_radps, False
+    return (*limits.first_twist(primitives[best]), True)
+
+
+def _distance(limits: EvasionLimits, primitives: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Distance of each primitive from a reference primitive, speed over the top speed, heading over pi."""
+    return (np.abs(primitives[:, 0] - reference[0]) / limits.max_speed_mps
+            + np.abs(primitives[:, 1] - reference[1]) / math.pi)

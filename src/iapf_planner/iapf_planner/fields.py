@@ -15,7 +15,11 @@ readings implemented here (see README.md, "Paper typos"):
   matching ``k_av (V_g - V) + k_aa (a_g - a)``, added only when the goal moves.
 * Eqs 24-26 add ``+1/2 k_rv E_ro`` (toward the obstacle). Read as a push away from a moving obstacle,
   ``-1/2 k_rv s_v w E_ro - 1/2 k_ra s_a w E_ro`` with ``s_v``, ``s_a`` the approach speed and acceleration
-  along ``E_ro`` (zero when receding) and ``w`` a proximity weight, 1 within S and 0 at rho0.
+  along ``E_ro`` (zero when receding) and ``w`` a proximity weight, 1 within S and 0 at rho0
+  (:func:`moving_obstacle_forces`). Pushing along ``E_ro`` sends the robot ahead of an obstacle that comes
+  from behind or the side, along its lane. :func:`moving_obstacle_miss_forces` reads the relative-velocity
+  term along the miss direction instead: perpendicular to the relative velocity, out of the obstacle's
+  path (README, "Moving obstacles").
 """
 from __future__ import annotations
 
@@ -160,3 +164,38 @@ def moving_obstacle_forces(x: np.ndarray, robot_velocity_xy: np.ndarray, robot_a
     weight = np.where(moving, np.clip((rho0_m - rho) / (rho0_m - s_m), 0.0, 1.0), 0.0)
     magnitude = 0.5 * (k_rv * approach_speed + k_ra * approach_accel) * weight
     return -magnitude[:, None] * unit_ro
+
+
+def moving_obstacle_miss_forces(x: np.ndarray, robot_velocity_xy: np.ndarray, obstacles: np.ndarray,
+                                obstacle_velocity_xy: np.ndarray, k_rv: float, reach_m: float, horizon_s: float,
+                                moving_speed_mps: float) -> np.ndarray:
+    """Eqs 23-26's relative-velocity term along the miss direction, per obstacle (M, 2).
+
+    With ``d`` the offset obstacle -> robot and ``w = V - V_obs`` the robot's velocity relative to the obstacle,
+    the closest approach comes after ``tau = -(d . w) / |w|^2`` at the miss vector ``m = d + w tau`` (the robot
+    seen from the obstacle then). When they approach (``0 < tau < horizon_s``) closer than ``reach_m``, the push
+    is ``1/2 k_rv |w| (1 - |m| / reach) (1 - tau / horizon) m / |m|``: sideways to the relative motion, growing
+    as the miss shrinks and the encounter nears (on a dead-centre course, to the left of ``w``). Zero for
+    obstacles with ``|V_obs| <= moving_speed_mps``.
+    """
+    obstacle_velocity = np.asarray(obstacle_velocity_xy, float).reshape(-1, 2)
+    moving = np.hypot(obstacle_velocity[:, 0], obstacle_velocity[:, 1]) > moving_speed_mps
+    forces = np.zeros((len(obstacle_velocity), 2))
+    if not moving.any():
+        return forces
+    offset, _, _ = _offsets(x, obstacles)
+    relative = np.asarray(robot_velocity_xy, float)[None, :] - obstacle_velocity
+    speed_sq = np.einsum("ij,ij->i", relative, relative)
+    tau = np.divide(-np.einsum("ij,ij->i", offset, relative), speed_sq, out=np.zeros(len(speed_sq)),
+                    where=speed_sq > 0.0)
+    miss = offset + relative * tau[:, None]
+    miss_m = np.hypot(miss[:, 0], miss[:, 1])
+    active = moving & (speed_sq > 0.0) & (tau > 0.0) & (tau < horizon_s) & (miss_m < reach_m)
+    if not active.any():
+        return forces
+    speed = np.sqrt(speed_sq)
+    left_of_relative = np.column_stack([-relative[:, 1], relative[:, 0]]) / np.where(speed > 0.0, speed, 1.0)[:, None]
+    direction = np.where((miss_m > 1e-9)[:, None], miss / np.where(miss_m > 1e-9, miss_m, 1.0)[:, None],
+                         left_of_relative)
+    magnitude = np.where(active, 0.5 * k_rv * speed * (1.0 - miss_m / reach_m) * (1.0 - tau / horizon_s), 0.0)
+    return magnitude[:, None] * direction

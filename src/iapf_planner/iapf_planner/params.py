@@ -211,6 +211,18 @@ class PlannerParams:
                                          "difference (1 = no smoothing).", min_value=0.01, max_value=1.0)
     tracker_max_extent_m: float = parameter(1.2, "Tracker: clusters wider than this are walls, kept static.",
                                             min_value=0.05, max_value=20.0, unit="m")
+    tracker_confirm_scans: int = parameter(4, "Tracker: a cluster moves only once its centroid went one way "
+                                           "over this many scans (0 = every matched cluster reports its "
+                                           "velocity); static clusters whose visible part changes otherwise "
+                                           "read as moving in clutter.", min_value=0, max_value=100)
+    tracker_confirm_speed_mps: float = parameter(0.1, "Tracker confirmation: net speed over the window at least "
+                                                 "this.", min_value=0.0, max_value=10.0, unit="m/s")
+    tracker_confirm_straightness: float = parameter(0.6, "Tracker confirmation: net displacement over the window "
+                                                    "at least this fraction of the path of the centroid.",
+                                                    min_value=0.0, max_value=1.0)
+    tracking_frame: str = parameter("odom", "Frame the tracker differences the scan points in: 'odom' (wheel "
+                                    "odometry: drifts slowly, never jumps) or 'map' (the fused pose, which every UWB "
+                                    "fix corrects: static clusters then seem to move).", choices=("odom", "map"))
     tag_radius_m: float = parameter(0.5, "Points within this distance of the UWB Tag1 take the tag's velocity "
                                     "and acceleration.", min_value=0.01, max_value=5.0, unit="m")
     laser_x_m: float = parameter(0.0, "Laser mount in base_link: x (the lidar_sim mount_x_m).", min_value=-5.0,
@@ -263,16 +275,22 @@ class PlannerParams:
     stopping_reaction_time_s: float = parameter(0.3, "Stopping bound: time from an obstacle's appearance to the "
                                                 "start of braking (scan age + one control period).",
                                                 min_value=0.0, max_value=5.0, unit="s")
+    moving_obstacle_term: str = parameter("miss", "Eqs 23-26's moving-obstacle repulsion: 'approach' = a push "
+                                          "away along the line from the obstacle, in proportion to the approach "
+                                          "speed and acceleration; 'miss' = a push along the miss direction, "
+                                          "sideways to the relative velocity, for obstacles on a course closer "
+                                          "than S within evasion_horizon_s (fields.py, README 'Moving "
+                                          "obstacles').", choices=("approach", "miss"))
     evasion_enabled: bool = parameter(True, "Safety: when the commanded twist would meet a moving obstacle "
                                       "(tracked or Tag1 scan points moving on at their velocity) within "
                                       "evasion_horizon_s, take the closest twist of the dynamic window that does "
                                       "not, so the robot never stops in a moving obstacle's lane (evasion.py).")
-    evasion_horizon_s: float = parameter(3.0, "Evasion: prediction horizon of the time to collision.",
+    evasion_horizon_s: float = parameter(4.0, "Evasion: prediction horizon of the time to collision.",
                                          min_value=0.2, max_value=20.0, unit="s")
     evasion_margin_m: float = parameter(0.2, "Evasion: clearance kept from a moving obstacle's predicted "
                                         "points, beyond the body radius.", min_value=0.0, max_value=5.0,
                                         unit="m", derived=proportional("S_m", 0.2))
-    evasion_velocity_uncertainty_mps: float = parameter(0.2, "Evasion: the predicted obstacle grows by this "
+    evasion_velocity_uncertainty_mps: float = parameter(0.1, "Evasion: the predicted obstacle grows by this "
                                                         "much per second of prediction (the error of a tracked "
                                                         "or Tag1 velocity).", min_value=0.0, max_value=5.0,
                                                         unit="m/s")

@@ -32,7 +32,7 @@ from iapf_planner.planner import Planner, PlannerInput, PlannerOutput
 from iapf_planner.pose_estimation import PoseEstimator
 from iapf_planner.progress import GoalApproachChecker, ProgressChecker, RecoverySupervisor
 from iapf_planner.scan import scan_to_points
-from iapf_planner.tracking import ObstacleTracker, assign_tag_motion
+from iapf_planner.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion
 
 
 @dataclass
@@ -179,7 +179,8 @@ class NavigationPipeline:
         self._evasion = (EvasionLimits(p.robot_radius_m + p.evasion_margin_m, p.robot_speed_mps,
                                        p.max_linear_accel_mps2, p.max_linear_decel_mps2, p.max_turn_rate_radps,
                                        p.max_angular_accel_radps2, p.evasion_horizon_s,
-                                       p.evasion_velocity_uncertainty_mps, p.control_period_s)
+                                       velocity_uncertainty_mps=p.evasion_velocity_uncertainty_mps,
+                                       heading_gain=p.heading_gain, step_s=p.control_period_s)
                          if p.evasion_enabled else None)
         self._reset_history()
 
@@ -189,7 +190,8 @@ class NavigationPipeline:
         self.pose = PoseEstimator(offset_drift_mps=p.odom_drift_mps, heading_drift_radps=p.odom_heading_drift_radps,
                                   accel_time_s=p.motion_smoothing_s)
         self.tracker = ObstacleTracker(p.tracker_cluster_distance_m, p.tracker_gate_m, p.tracker_smoothing,
-                                       p.tracker_max_extent_m)
+                                       p.tracker_max_extent_m, p.tracker_confirm_scans, p.tracker_confirm_speed_mps,
+                                       p.tracker_confirm_straightness)
         self.goal = PointMotion(p.motion_smoothing_s)
         self.tag1 = PointMotion(p.motion_smoothing_s)
         self.recovery = RecoverySupervisor(
@@ -289,19 +291,34 @@ class NavigationPipeline:
         if not self.pose.ready:
             self._points_xy = self._points_velocity_xy = self._points_accel_xy = np.zeros((0, 2))
             return None
-        laser_pose = compose(self.pose.map_pose(self._odom_pose_at(scan.t_s)), self._laser_mount)
+        odom_pose = self._odom_pose_at(scan.t_s)
+        laser_pose = compose(self.pose.map_pose(odom_pose), self._laser_mount)
         points = scan_to_points(scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad, scan.range_min_m,
                                 scan.range_max_m, laser_pose)
         if self.guidance is not None:
             self.guidance.on_scan(laser_pose, scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad,
                                   scan.range_min_m, scan.range_max_m)
-        tracked = self.tracker.update(scan.t_s, points)
+        tracked = self._track(scan, points, odom_pose)
         if self.tag1.xy is not None:
             tracked = assign_tag_motion(points, tracked, self.tag1.xy, self.tag1.velocity_xy, self.tag1.accel_xy,
                                         self.params.tag_radius_m)
         self._points_xy, self._points_velocity_xy, self._points_accel_xy = (points, tracked.velocity_xy,
                                                                            tracked.accel_xy)
         return None
+
+    def _track(self, scan: ScanReading, points_map: np.ndarray, odom_pose) -> TrackedPoints:
+        """The tracker on the map-frame points, or (``tracking_frame = odom``) on the same points placed with the
+        odometry pose alone, whose velocities are then turned into the map frame. Odometry drifts slowly but
+        never jumps, while each UWB fix moves the map frame a little: tracked in it, every static cluster moves
+        by the fix's correction (a 5 cm correction between scans reads as 0.3 m/s)."""
+        if self.params.tracking_frame == "map":
+            return self.tracker.update(scan.t_s, points_map)
+        points_odom = scan_to_points(scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad, scan.range_min_m,
+                                     scan.range_max_m, compose(odom_pose, self._laser_mount))
+        tracked = self.tracker.update(scan.t_s, points_odom)
+        c, s = math.cos(self.pose.heading_offset_rad), math.sin(self.pose.heading_offset_rad)
+        to_map = np.array([[c, s], [-s, c]])
+        return TrackedPoints(tracked.velocity_xy @ to_map, tracked.accel_xy @ to_map, tracked.cluster)
 
     # Checks -----------------------------------------------------------------------------------------------
 

@@ -156,9 +156,14 @@ class Planner:
                                                       saturation_m)
         if p.threat_weighting:
             f_rep3 = weighted_repulsion(f_rep3, weights, robot_xy, target_xy)
-        f_motion = fields.moving_obstacle_forces(robot_xy, robot_velocity, robot_accel, obstacles.xy,
-                                                 obstacles.velocity_xy, obstacles.accel_xy, p.k_rv, p.k_ra,
-                                                 p.rho0_m, p.S_m, p.obstacle_moving_speed_mps)
+        if p.moving_obstacle_term == "miss":
+            f_motion = fields.moving_obstacle_miss_forces(robot_xy, robot_velocity, obstacles.xy,
+                                                          obstacles.velocity_xy, p.k_rv, p.S_m, p.evasion_horizon_s,
+                                                          p.obstacle_moving_speed_mps)
+        else:
+            f_motion = fields.moving_obstacle_forces(robot_xy, robot_velocity, robot_accel, obstacles.xy,
+                                                     obstacles.velocity_xy, obstacles.accel_xy, p.k_rv, p.k_ra,
+                                                     p.rho0_m, p.S_m, p.obstacle_moving_speed_mps)
         return force_att, (f_rep3 + f_rep4 + f_motion).sum(axis=0)
 
     def _regulation_inputs(self, robot_xy: np.ndarray, goal_xy: np.ndarray,

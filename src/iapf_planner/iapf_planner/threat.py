@@ -14,11 +14,11 @@ robot to its attraction target (the goal, the virtual target, or the guidance ca
   safety distance, kept in open space), but never one farther out than the passage allows;
 * an obstacle's weight ``w`` falls linearly from 1 at distance ``r`` (robot radius: the body would touch it)
   from the segment to 0 at ``c``;
-* its influence range is the passage's: ``rho0_i = h + w (rho0 - h)`` when ``h < rho0`` (else rho0), so that
-  in a passage the robot on its centre line feels no push from its sides and one off the centre line a push
-  back toward it that grows from zero with the offset (a unicycle can then hold its heading along the gap: with
-  the full rho0 the sideways push near the sides is many times the attraction ``k_ax d0`` and turns the robot
-  across the gap);
+* its influence range is the passage's, ``rho0_i = min(rho0, h)``, unless it lies on the path (within ``r``
+  of the segment: the robot would hit it), so that in a passage the robot on its centre line feels no push from
+  its sides and one off the centre line a push back toward it that grows from zero with the offset (a unicycle
+  can then hold its heading along the gap: with the full rho0 the sideways push near the sides is many times
+  the attraction ``k_ax d0`` and turns the robot across the gap);
 * its repulsion (Eq 12 with ``rho0_i``) keeps its lateral part in full and ``w`` of its part along the path:
   ``F' = F - (1 - w) (F . u) u`` with ``u`` the unit path direction.
 
@@ -60,10 +60,9 @@ def threat_weights(robot_xy: np.ndarray, target_xy: np.ndarray, obstacles_xy: np
 
 
 def influence_ranges(weights: np.ndarray, half_width_m: float, rho0_m: float) -> np.ndarray:
-    """Per-obstacle influence range ``h + w (rho0 - h)`` inside a passage narrower than rho0, else rho0 (M,)."""
-    if half_width_m >= rho0_m:
-        return np.full(len(weights), rho0_m)
-    return half_width_m + weights * (rho0_m - half_width_m)
+    """Per-obstacle influence range (M,): rho0 for the obstacles on the path (weight 1), ``min(rho0, h)`` for
+    the others."""
+    return np.where(weights >= 1.0, rho0_m, min(rho0_m, half_width_m))
 
 
 def weighted_repulsion(forces_xy: np.ndarray, weights: np.ndarray, robot_xy: np.ndarray,

@@ -129,13 +129,14 @@ def _cluster_shapes(points, labels, count):
 @numba.njit(cache=True)
 def _smoothed_motion(centroids, extent, old_centroids, old_velocity, old_accel, dt, gate_m, smoothing, max_extent_m):
     """Velocity and acceleration ``(count, 2)`` of the clusters ``centroids`` after ``dt`` s (zeros unless
-    ``dt > 0``). Clusters are matched greedily to the previous tracks, nearest centroid pair first (ties in
-    row-major pair order), within ``gate_m``; a matched cluster no wider than ``max_extent_m`` gets the
-    exponentially smoothed finite differences of its track."""
+    ``dt > 0``) and each cluster's previous track (-1: none). Clusters are matched greedily to the previous
+    tracks, nearest centroid pair first (ties in row-major pair order), within ``gate_m``; a matched cluster no
+    wider than ``max_extent_m`` gets the exponentially smoothed finite differences of its track."""
     count, tracks = len(centroids), len(old_centroids)
     velocity, accel = np.zeros((count, 2)), np.zeros((count, 2))
+    track = np.full(count, -1, dtype=np.int64)
     if not dt > 0.0:
-        return velocity, accel
+        return velocity, accel, track
     pair_distance = np.empty(count * tracks)
     pair_index = np.empty(count * tracks, dtype=np.int64)
     pairs = 0
@@ -151,6 +152,7 @@ def _smoothed_motion(centroids, extent, old_centroids, old_velocity, old_accel, 
         if matched[new] or taken[old]:
             continue
         matched[new], taken[old] = True, True
+        track[new] = old
         if not 2.0 * extent[new] <= max_extent_m:
             continue
         for axis in range(2):
@@ -158,17 +160,52 @@ def _smoothed_motion(centroids, extent, old_centroids, old_velocity, old_accel, 
             velocity[new, axis] = old_velocity[old, axis] + smoothing * (raw_velocity - old_velocity[old, axis])
             raw_accel = (velocity[new, axis] - old_velocity[old, axis]) / dt
             accel[new, axis] = old_accel[old, axis] + smoothing * (raw_accel - old_accel[old, axis])
-    return velocity, accel
+    return velocity, accel, track
+
+
+@numba.njit(cache=True)
+def _confirmed(centroids, track, old_history, old_count, min_speed_mps, min_straightness, history_t, t_s):
+    """Each cluster's centroid history ``(count, K, 2)`` (newest last) and count, carried along its track, and
+    whether it is confirmed moving: a full history whose net displacement is at least ``min_speed_mps`` times
+    its time span and ``min_straightness`` of the path along it (a static cluster's centroid jitters as its
+    visible part changes; a walker's goes one way). ``history_t`` (K,) holds the times of the newest ``K`` scans,
+    newest last."""
+    count, size = len(centroids), old_history.shape[1]
+    history = np.zeros((count, size, 2))
+    filled = np.zeros(count, dtype=np.int64)
+    moving = np.zeros(count, dtype=np.bool_)
+    for k in range(count):
+        if track[k] >= 0:
+            history[k, :size - 1] = old_history[track[k], 1:]
+            filled[k] = min(old_count[track[k]] + 1, size)
+        else:
+            filled[k] = 1
+        history[k, size - 1] = centroids[k]
+        if filled[k] < size:
+            continue
+        path = 0.0
+        for i in range(size - 1):
+            path += math.hypot(history[k, i + 1, 0] - history[k, i, 0], history[k, i + 1, 1] - history[k, i, 1])
+        net = math.hypot(history[k, size - 1, 0] - history[k, 0, 0], history[k, size - 1, 1] - history[k, 0, 1])
+        span = t_s - history_t[0]
+        moving[k] = span > 0.0 and net >= min_speed_mps * span and net >= min_straightness * path
+    return history, filled, moving
 
 
 class ObstacleTracker:
-    """Nearest-neighbour tracker of point clusters over successive scans."""
+    """Nearest-neighbour tracker of point clusters over successive scans; with ``confirm_scans`` >= 2 a cluster
+    moves only once confirmed over that many scans (:func:`_confirmed`), else its velocity and acceleration are
+    zero."""
 
-    def __init__(self, cluster_distance_m: float, gate_m: float, smoothing: float, max_extent_m: float):
+    def __init__(self, cluster_distance_m: float, gate_m: float, smoothing: float, max_extent_m: float,
+                 confirm_scans: int = 0, confirm_speed_mps: float = 0.1, confirm_straightness: float = 0.6):
         self._cluster_distance_m = cluster_distance_m
         self._gate_m = gate_m
         self._smoothing = smoothing
         self._max_extent_m = max_extent_m
+        self._confirm_scans = confirm_scans
+        self._confirm_speed_mps = confirm_speed_mps
+        self._confirm_straightness = confirm_straightness
         self.reset()
 
     def reset(self) -> None:
@@ -176,6 +213,20 @@ class ObstacleTracker:
         self._centroids = np.zeros((0, 2))
         self._velocity = np.zeros((0, 2))
         self._accel = np.zeros((0, 2))
+        size = max(self._confirm_scans, 1)
+        self._history = np.zeros((0, size, 2))
+        self._history_count = np.zeros(0, dtype=np.int64)
+        self._history_t = np.full(size, -np.inf)
+
+    def _confirm(self, t_s: float, centroids: np.ndarray, track: np.ndarray, velocity: np.ndarray,
+                 accel: np.ndarray) -> None:
+        """Zero the velocity and acceleration of the clusters not confirmed moving (in place)."""
+        self._history_t = np.append(self._history_t[1:], t_s)
+        self._history, self._history_count, moving = _confirmed(
+            centroids, track, self._history, self._history_count, float(self._confirm_speed_mps),
+            float(self._confirm_straightness), self._history_t, float(t_s))
+        velocity[~moving] = 0.0
+        accel[~moving] = 0.0
 
     def update(self, t_s: float, points_xy: np.ndarray) -> TrackedPoints:
         """Per-point velocity/acceleration for the scan at ``t_s`` (non-finite rows get zeros); first scan: zeros."""
@@ -187,10 +238,13 @@ class ObstacleTracker:
         count = int(labels.max()) + 1 if labels.size else 0
         centroids, extent = _cluster_shapes(points_xy, labels, count)
         dt = 0.0 if self._t_s is None else t_s - self._t_s
-        velocity, accel = _smoothed_motion(centroids, extent, self._centroids, self._velocity, self._accel,
-                                           float(dt), float(self._gate_m), float(self._smoothing),
-                                           float(self._max_extent_m))
+        velocity, accel, track = _smoothed_motion(centroids, extent, self._centroids, self._velocity, self._accel,
+                                                  float(dt), float(self._gate_m), float(self._smoothing),
+                                                  float(self._max_extent_m))
         self._t_s, self._centroids, self._velocity, self._accel = t_s, centroids, velocity, accel
+        if self._confirm_scans >= 2:
+            velocity, accel = velocity.copy(), accel.copy()
+            self._confirm(t_s, centroids, track, velocity, accel)
         if all_finite:
             return TrackedPoints(velocity[labels], accel[labels], labels)
         point_velocity, point_accel = np.zeros_like(all_points), np.zeros_like(all_points)

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from iapf_common.parameters import ParameterSpec
+from iapf_common.parameters import Derivation, ParameterSpec
+from iapf_common.robot import ROBOT_PREFIX, load_robot_values
 
 SIM_WORLD_PARAMETERS = [
     ParameterSpec("scenario", "experiment_arena",
@@ -79,9 +80,14 @@ def _ordered(low: str, high: str):
     return rule
 
 
-def _episode_rows(robot_radius_m: float, robot_note: str, goal_tolerance_m: float, timeout_s: float):
-    """The robot radius, goal tolerance, time step and timeout rows of a benchmark family."""
-    return [ParameterSpec("robot_radius_m", robot_radius_m, f"Robot body radius ({robot_note}).", 0.05, 5.0),
+def _episode_rows(robot: str, robot_note: str, goal_tolerance_m: float, timeout_s: float):
+    """The robot description, its radius, goal tolerance, time step and timeout rows of a benchmark family."""
+    radius_m = load_robot_values(robot)[ROBOT_PREFIX + "radius_m"]
+    return [ParameterSpec("robot_description", robot, f"The robot the family is made for ({robot_note}): a name "
+                          "under config/robots/; the episodes run it, and the world keeps room for its radius."),
+            ParameterSpec("robot_radius_m", radius_m, "Body radius the world keeps room for (m).", 0.05, 5.0,
+                          derived=Derivation("robot.radius_m of robot_description", lambda values: load_robot_values(
+                              values["robot_description"])[ROBOT_PREFIX + "radius_m"])),
             ParameterSpec("goal_tolerance_m", goal_tolerance_m, "Run succeeds when the robot centre is this close to "
                           "the goal (m).", 0.01, 10.0),
             ParameterSpec("dt_s", 0.1, "Episode time step (s).", 0.001, 1.0),
@@ -265,13 +271,6 @@ DENSE_CLUTTER_PARAMETERS = [
                   "field's centre line (m).", 0.0, 50.0),
     ParameterSpec("end_wall_margin_m", 1.0, "Distance from the start to the hall's back wall and from the goal to "
                   "its front wall (m).", 0.1, 50.0),
-    ParameterSpec("max_speed_mps", 2.0, "Simulated robot's top speed (m/s); also BARN's OT = shortest path / "
-                  "top speed.", 0.01, 20.0),
-    ParameterSpec("max_accel_mps2", 2.0, "Simulated robot's acceleration limit, braking included (m/s^2): 0 to "
-                  "2 m/s in 1 s, stopping from 2 m/s within 1 m.", 0.01, 50.0),
-    ParameterSpec("max_turn_rate_radps", 3.0, "Simulated robot's turn-rate limit (rad/s).", 0.01, 50.0),
-    ParameterSpec("max_angular_accel_radps2", 6.0, "Simulated robot's angular acceleration limit (rad/s^2): full "
-                  "turn rate in 0.5 s.", 0.01, 500.0),
     ParameterSpec("clearance_margin_m", 0.075, "Solvability: a world is kept when the robot disc grown by this "
                   "margin has a path, i.e. passages of at least 2 (robot_radius_m + margin) between surfaces "
                   "(0.075 m: 2 r + 0.15 m, issue 11's narrow-passage target) (m).", 0.0, 5.0),
@@ -279,7 +278,7 @@ DENSE_CLUTTER_PARAMETERS = [
                   "robot_radius_m + clearance_margin_m - half a cell from every surface are free, so a passage of "
                   "2 (r + margin) is always found and one narrower than 2 (r + margin) - resolution never.",
                   0.005, 0.5),
-    *_episode_rows(0.3, "issue 11's small robot: 0.3 m", 1.0, 100.0),
+    *_episode_rows("compact", "issue 11's small robot: 0.3 m, 2 m/s", 1.0, 100.0),
 ]
 
 
@@ -338,7 +337,7 @@ CROSSING_WORLD_PARAMETERS = [
     *_with_defaults(CROWD_WORLD_PARAMETERS, height_m=24.0, pedestrian_radius_m=0.3, pedestrian_speed_min_mps=0.2,
                     pedestrian_speed_max_mps=0.5),
     *_lane_rows("pedestrian", 0.7853981633974483, 1.0, 0.5, 10.0),
-    *_episode_rows(0.5, "paper Table 1: 0.5 m", 0.3, 150.0),
+    *_episode_rows("wheel_foot", "the paper's robot, Table 1: 0.5 m", 0.3, 150.0),
 ]
 
 

@@ -36,6 +36,7 @@ from scipy import ndimage
 from scipy.spatial import Delaunay, cKDTree
 
 from iapf_common.parameters import validate
+from iapf_common.robot import load_robot_values
 from sim_world.geometry import Circle, Geometry, Shape, Wall, box
 from sim_world.metrics import shortest_grid_path
 from sim_world.motion import BackAndForthMotion, StaticMotion
@@ -462,7 +463,7 @@ def dense_clutter_world(values: Optional[Mapping[str, Any]] = None,
         raise ValueError(f"occupied must have shape {shape} (cells_along, cells_across), got {np.shape(occupied)}")
     occupied = np.asarray(occupied, dtype=bool)
     cells = np.argwhere(cylinder_cells(occupied))
-    size, radius = p["cell_size_m"], p["robot_radius_m"]
+    size = p["cell_size_m"]
     length_m, width_m = shape[0] * size, shape[1] * size
     offset = p["lateral_offset_max_m"]
     start = np.array([-rng.uniform(p["start_distance_min_m"], p["start_distance_max_m"]),
@@ -471,16 +472,16 @@ def dense_clutter_world(values: Optional[Mapping[str, Any]] = None,
                      0.5 * width_m + rng.uniform(-offset, offset)])
     margin = p["end_wall_margin_m"]
     bounds = Bounds(float(start[0] - margin), float(goal[0] + margin), 0.0, width_m, walls=True)
-    limits = RobotLimits(p["max_speed_mps"], p["max_turn_rate_radps"], p["max_accel_mps2"],
-                         p["max_angular_accel_radps2"])
     scenario = Scenario(
         name=f"dense_{p['seed']}",
         description=(f"dense clutter seed {p['seed']}: {shape[0]} x {shape[1]} cells of {size:.2f} m, initial fill "
                      f"{initial_fill:.2f}, {passes} passes, {len(cells)} cylinders"),
         world=World([Circle((cell + 0.5) * size, p["cylinder_radius_m"]) for cell in cells], [],
                     StaticMotion(goal), bounds),
-        robot=RobotConfig((float(start[0]), float(start[1]), 0.0), radius, limits),
+        robot=RobotConfig.from_description((float(start[0]), float(start[1]), 0.0),
+                                           load_robot_values(p["robot_description"])),
         dt_s=p["dt_s"], timeout_s=p["timeout_s"], goal_tolerance_m=p["goal_tolerance_m"], planner_overrides={},
+        robot_description=p["robot_description"],
     )
     return DenseClutterWorld(scenario, occupied, cells, initial_fill, passes, p)
 
@@ -683,8 +684,10 @@ def crossing_scenario(values: Optional[Mapping[str, Any]] = None) -> Scenario:
         description=(f"crossing traffic seed {p['seed']}: {len(pedestrians)} pedestrians at "
                      f"{min(speeds, default=0.0):.2f}-{max(speeds, default=0.0):.2f} m/s"),
         world=World([], pedestrians, StaticMotion(goal), Bounds(0.0, width, 0.0, height)),
-        robot=RobotConfig((float(start[0]), float(start[1]), 0.0), p["robot_radius_m"], RobotLimits()),
+        robot=RobotConfig.from_description((float(start[0]), float(start[1]), 0.0),
+                                           load_robot_values(p["robot_description"])),
         dt_s=p["dt_s"], timeout_s=p["timeout_s"], goal_tolerance_m=p["goal_tolerance_m"], planner_overrides={},
+        robot_description=p["robot_description"],
     )
 
 

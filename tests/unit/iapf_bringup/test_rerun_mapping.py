@@ -211,12 +211,22 @@ def test_blueprint_has_the_guidance_plot_and_the_world_view_holds_grid_and_path(
 def test_sim_time_values_and_scalars_are_the_logged_ones(tmp_path):
     write_demo_bag(tmp_path / "demo")
     convert(tmp_path / "demo", tmp_path / "demo.rrd", PARAMS)
-    (chunk,) = [c for c in RrdReader(tmp_path / "demo.rrd").stream() if c.entity_path == "/plots/v"]
-    batch = chunk.to_record_batch()
-    times_ns = batch.column(batch.schema.get_field_index(TIMELINE)).cast("int64").to_pylist()
+    times_ns, values = logged_scalars(tmp_path / "demo.rrd", "/plots/v")
     assert times_ns == [100_000_000 * (i + 1) + 2 for i in range(STEPS)]
-    values = [v[0] for v in batch.column(batch.schema.get_field_index("Scalars:scalars")).to_pylist()]
     assert values == pytest.approx([0.05 * i for i in range(STEPS)])
+
+
+def logged_scalars(rrd_path, entity):
+    """Sim times (ns) and values of an entity's scalars, in time order. The SDK batches a stream into chunks by
+    time and size, so a busy machine may split one entity's rows over several chunks."""
+    rows = []
+    for chunk in RrdReader(rrd_path).stream():
+        if chunk.entity_path == entity:
+            batch = chunk.to_record_batch()
+            rows += zip(batch.column(batch.schema.get_field_index(TIMELINE)).cast("int64").to_pylist(),
+                        [v[0] for v in batch.column(batch.schema.get_field_index("Scalars:scalars")).to_pylist()])
+    rows.sort()
+    return [t for t, _ in rows], [v for _, v in rows]
 
 
 def times_ns(rrd_path, entity):
@@ -292,9 +302,6 @@ def test_converter_errors_are_one_line(tmp_path, capsys):
 def test_cylinder_plots_are_lengths_the_joint_extension_plus_the_minimum_length(tmp_path):
     write_demo_bag(tmp_path / "demo")
     convert(tmp_path / "demo", tmp_path / "demo.rrd", PARAMS)
-    (chunk,) = [c for c in RrdReader(tmp_path / "demo.rrd").stream()
-                if c.entity_path == "/plots/cylinders/foot_main_cylinder_1"]
-    batch = chunk.to_record_batch()
-    values = [v[0] for v in batch.column(batch.schema.get_field_index("Scalars:scalars")).to_pylist()]
+    _, values = logged_scalars(tmp_path / "demo.rrd", "/plots/cylinders/foot_main_cylinder_1")
     minimum_m = load_robot_geometry().legs["foot"].main_min_length_m
     assert values == pytest.approx([minimum_m + 0.2 + 0.01 * i for i in range(STEPS)])  # the bag's extensions

@@ -32,7 +32,8 @@ def test_the_corridor_shrinks_to_the_passage_half_width():
     assert influence_ranges(centred, half_width_m, 1.2) == pytest.approx([0.375, 0.375])
     off_centre, _ = threat_weights(np.array([0.0, 0.03]), np.array([4.0, 0.03]), gap, RADIUS_M, SAFETY_M)
     assert off_centre[0] == pytest.approx(0.4) and off_centre[1] == 0.0
-    assert influence_ranges(off_centre, 0.375, 1.2) == pytest.approx([0.375 + 0.4 * 0.825, 0.375])
+    assert influence_ranges(off_centre, 0.375, 1.2) == pytest.approx([0.375, 0.375])
+    assert influence_ranges(np.array([1.0, 0.4]), 0.375, 1.2) == pytest.approx([1.2, 0.375])
     assert influence_ranges(off_centre, 2.0, 1.2) == pytest.approx([1.2, 1.2])
 
 

@@ -103,6 +103,7 @@ def test_start_goal_and_robot_of_the_dense_family():
     robot = scenario.robot
     assert robot.radius_m == ROBOT_RADIUS_M and robot.limits.max_speed_mps == 2.0
     assert (robot.limits.max_accel_mps2, robot.limits.max_turn_rate_radps) == (2.0, 3.0)
+    assert scenario.robot_description == "compact" and robot.limits.max_decel_mps2 == 3.0
     assert (scenario.goal_tolerance_m, scenario.timeout_s, scenario.dt_s) == (1.0, 100.0, 0.1)
 
 
