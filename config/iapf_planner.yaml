@@ -183,13 +183,13 @@ iapf_planner:
     # never stops in a moving obstacle's lane (evasion.py).
     evasion_enabled: true
     # Evasion: prediction horizon of the time to collision. [min 0.2, max 20]
-    evasion_horizon_s: 4.0
+    evasion_horizon_s: 5.0
     # Evasion: clearance kept from a moving obstacle's predicted points, beyond the body radius. [min 0, max 5]
     # Derived: 0.2 x S_m.
     # evasion_margin_m: 0.2
     # Evasion: the predicted obstacle grows by this much per second of prediction (the error of a tracked or Tag1
     # velocity). [min 0, max 5]
-    evasion_velocity_uncertainty_mps: 0.1
+    evasion_velocity_uncertainty_mps: 0.2
     # Evasion: scan points faster than this count as moving (above the tracker's noise on static clusters). [min 0,
     # max 5]
     evasion_moving_speed_mps: 0.15

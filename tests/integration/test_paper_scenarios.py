@@ -13,12 +13,10 @@ Two paper claims do not hold with a unicycle and real sensing, and the tests say
 import numpy as np
 import pytest
 
-from iapf_common.parameters import load_ros_params_file
-from iapf_common.paths import config_file
+from iapf_bringup.evaluate import PAPER_SCENARIOS, load_named, run_all
+from iapf_bringup.headless import load_config
 
-from iapf_bringup.evaluate import PAPER_SCENARIOS, run_all
-
-S_M = load_ros_params_file(config_file("iapf_planner.yaml"), "iapf_planner")["S_m"]
+S_M = load_config(load_named(PAPER_SCENARIOS[0])).planner["S_m"]
 
 
 @pytest.fixture(scope="module")

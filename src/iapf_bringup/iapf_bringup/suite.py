@@ -58,7 +58,8 @@ from sim_world.scenario import Scenario, load_scenario
 
 from iapf_bringup import speed
 from iapf_bringup.evaluate import ARENA_SCENARIOS, PAPER_SCENARIOS, plot_scenario
-from iapf_bringup.headless import GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, grid_overrides, run_headless
+from iapf_bringup.headless import (GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, grid_overrides, load_config,
+                                   run_headless)
 
 PLANNERS = LOCAL_PLANNERS
 STEP_PLANNERS = ("apf", "iapf", "dwa")
@@ -157,11 +158,9 @@ def _references(name: str) -> tuple[float, float, float]:
 
 
 def cruise_speed_mps(scenario: Scenario) -> float:
-    """The planner's cruising speed in ``scenario``: its override, else the planner file's value."""
-    from iapf_common.parameters import load_ros_params_file
-
-    file_values = load_ros_params_file(config_file("iapf_planner.yaml"), "iapf_planner")
-    return float(scenario.planner_overrides.get("robot_speed_mps", file_values["robot_speed_mps"]))
+    """The planner's cruising speed in ``scenario``: the planner file, the scenario's robot description and its
+    overrides resolved as a headless run resolves them."""
+    return float(load_config(scenario).planner["robot_speed_mps"])
 
 
 def time_budget_s(scenario: Scenario, shortest_m: float) -> float:

@@ -160,6 +160,7 @@ def _compare(a: str, b: str, holds: Callable[[Any, Any], bool], relation: str, w
             return None
         return f"{a} ({values[a]}) must {relation} {b} ({values[b]})" + (f": {why}" if why else "")
     rule.__name__ = f"{a}_{relation.replace(' ', '_')}_{b}"
+    rule.__doc__ = f"``{a}`` must {relation} ``{b}``" + (f" ({why})" if why else "") + "."
     return rule
 
 
@@ -266,3 +267,28 @@ def load_ros_params_file(path: str | Path, node_name: Optional[str]) -> dict[str
         values.update(flatten(section["ros__parameters"]))
     values.pop("use_sim_time", None)
     return values
+
+
+def parameter_table(specs: Iterable[ParameterSpec], values: Optional[Mapping[str, Any]] = None) -> str:
+    """A markdown table of the parameters: name, default (or the value in ``values``: a derived default for a
+    given robot), range or choices, unit, and the description with the derivation rule."""
+    rows = ["| name | default | range | unit | meaning |", "|---|---|---|---|---|"]
+    for spec in specs:
+        value = spec.default if values is None else values[spec.name]
+        if spec.choices is not None:
+            admissible = " / ".join(str(choice) for choice in spec.choices)
+        elif spec.min_value is not None or spec.max_value is not None:
+            admissible = f"{_number(spec.min_value)} .. {_number(spec.max_value)}"
+        else:
+            admissible = ""
+        meaning = spec.description + (f" **Derived:** {spec.derived.rule}." if spec.derived else "")
+        rows.append(f"| `{spec.name}` | {_number(value)} | {admissible} | {spec.unit} | {meaning} |")
+    return "\n".join(rows) + "\n"
+
+
+def _number(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)

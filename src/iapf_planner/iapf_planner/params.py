@@ -285,12 +285,12 @@ class PlannerParams:
                                       "(tracked or Tag1 scan points moving on at their velocity) within "
                                       "evasion_horizon_s, take the closest twist of the dynamic window that does "
                                       "not, so the robot never stops in a moving obstacle's lane (evasion.py).")
-    evasion_horizon_s: float = parameter(4.0, "Evasion: prediction horizon of the time to collision.",
+    evasion_horizon_s: float = parameter(5.0, "Evasion: prediction horizon of the time to collision.",
                                          min_value=0.2, max_value=20.0, unit="s")
     evasion_margin_m: float = parameter(0.2, "Evasion: clearance kept from a moving obstacle's predicted "
                                         "points, beyond the body radius.", min_value=0.0, max_value=5.0,
                                         unit="m", derived=proportional("S_m", 0.2))
-    evasion_velocity_uncertainty_mps: float = parameter(0.1, "Evasion: the predicted obstacle grows by this "
+    evasion_velocity_uncertainty_mps: float = parameter(0.2, "Evasion: the predicted obstacle grows by this "
                                                         "much per second of prediction (the error of a tracked "
                                                         "or Tag1 velocity).", min_value=0.0, max_value=5.0,
                                                         unit="m/s")
@@ -340,6 +340,7 @@ GUIDANCE_PARAMETERS = parameter_specs(GuidanceParams)
 
 
 def _rule_progress_reachable(values: Mapping[str, Any]) -> Optional[str]:
+    """``required_movement_radius_m`` must be below ``robot_speed_mps * movement_time_allowance_s``."""
     reach_m = values["robot_speed_mps"] * values["movement_time_allowance_s"]
     if values["required_movement_radius_m"] >= reach_m:
         return (f"required_movement_radius_m ({values['required_movement_radius_m']}) must be below "
@@ -348,6 +349,7 @@ def _rule_progress_reachable(values: Mapping[str, Any]) -> Optional[str]:
 
 
 def _rule_grid_size(values: Mapping[str, Any]) -> Optional[str]:
+    """The occupancy grid must have at most 4e6 cells."""
     cells = math.ceil(values["grid_width_m"] / values["grid_resolution_m"]) * math.ceil(
         values["grid_height_m"] / values["grid_resolution_m"])
     if cells > 4_000_000:
@@ -356,6 +358,7 @@ def _rule_grid_size(values: Mapping[str, Any]) -> Optional[str]:
 
 
 def _rule_lookahead_spans_cells(values: Mapping[str, Any]) -> Optional[str]:
+    """``guidance_lookahead_m`` must be at least two grid cells."""
     if values["guidance_lookahead_m"] < 2.0 * values["grid_resolution_m"]:
         return (f"guidance_lookahead_m ({values['guidance_lookahead_m']}) must be at least two cells "
                 f"(2 x grid_resolution_m = {2.0 * values['grid_resolution_m']})")

@@ -99,3 +99,8 @@ def test_a_derived_value_out_of_range_names_its_rule():
 def test_from_values_needs_the_validated_dict():
     with pytest.raises(ValueError, match="missing"):
         PlannerParams.from_values({"algorithm": "apf"})
+
+
+def test_the_parameter_page_is_generated_from_the_declaration():
+    from iapf_planner import param_docs
+    assert param_docs.main(["--check"]) == 0, "run: python -m iapf_planner.param_docs"
