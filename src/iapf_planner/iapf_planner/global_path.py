@@ -8,18 +8,25 @@ moves, nor has a diagonal that cuts a lethal corner. The cell path is shortened 
 shortcuts: a shortcut is kept when it crosses no lethal cell and gets no closer to obstacles than its ends
 (:func:`segments_clear`). :func:`replan_reason` is the replanning policy: on a low period, and at most every
 ``min_interval_s`` when the path became blocked, the goal moved or the robot left the path.
+
+The search, the sight tests and the blocked-path test are loops compiled with numba (``@numba.njit(cache=True)``,
+the same IEEE operations as the array code and scipy search they replaced, which took most of a replan's 10 ms
+on a 200 x 75 grid in building the CSR graph and searching all of it): the search stops once the goal is
+settled and gives scipy's path (see :meth:`GridGraph.shortest`).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Optional
 
+import numba
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from iapf_planner.occupancy_grid import GridGeometry, GridLayers, traverse
+from iapf_planner.occupancy_grid import GridGeometry, GridLayers, segment_cell, segment_steps
 
 FOUND = "found"
 UNSOLVABLE = "unsolvable"
@@ -47,10 +54,18 @@ class GlobalPath:
 
 
 class GridGraph:
-    """The fixed move structure of one grid shape (CSR order), reused by every search on that grid."""
+    """The moves of one grid shape, reused by every search on that grid: searched by a compiled Dijkstra, and in
+    scipy's CSR form for the rare exact ties its predecessors cannot settle (see :meth:`shortest`)."""
 
     def __init__(self, geometry: GridGeometry):
-        height, width = geometry.shape
+        self.geometry = geometry
+        self._orthogonal_m = math.hypot(1, 0) * geometry.resolution_m
+        self._diagonal_m = math.hypot(1, 1) * geometry.resolution_m
+
+    @functools.cached_property
+    def _csr(self) -> tuple[np.ndarray, ...]:
+        """Targets, lengths, diagonal moves, their corner cells and the row pointers of the CSR move graph."""
+        height, width = self.geometry.shape
         index = np.arange(height * width).reshape(height, width)
         sources, targets, corners_a, corners_b, lengths = [], [], [], [], []
         for dx, dy in _NEIGHBOURS:
@@ -61,30 +76,39 @@ class GridGraph:
             targets.append(source + dy * width + dx)
             corners_a.append(source + dx)
             corners_b.append(source + dy * width)
-            lengths.append(np.full(source.size, math.hypot(dx, dy) * geometry.resolution_m))
+            lengths.append(np.full(source.size, math.hypot(dx, dy) * self.geometry.resolution_m))
         order = np.argsort(np.concatenate(sources), kind="stable")
         sources = np.concatenate(sources)[order]
-        self.targets = np.concatenate(targets)[order]
-        self._lengths_m = np.concatenate(lengths)[order]
-        self._diagonal = np.flatnonzero(self._lengths_m > 1.2 * geometry.resolution_m)
-        self._corner_a = np.concatenate(corners_a)[order][self._diagonal]
-        self._corner_b = np.concatenate(corners_b)[order][self._diagonal]
-        self._indptr = np.searchsorted(sources, np.arange(height * width + 1))
-        self.geometry = geometry
+        lengths_m = np.concatenate(lengths)[order]
+        diagonal = np.flatnonzero(lengths_m > 1.2 * self.geometry.resolution_m)
+        return (np.concatenate(targets)[order], lengths_m, diagonal, np.concatenate(corners_a)[order][diagonal],
+                np.concatenate(corners_b)[order][diagonal], np.searchsorted(sources, np.arange(height * width + 1)))
 
     def shortest(self, cell_cost: np.ndarray, lethal: np.ndarray, start: int, goal: int) -> Optional[np.ndarray]:
         """Flat cell indices of the cheapest path start -> goal, or None when the goal cannot be reached.
 
         A move costs its length times the cost of the cell it enters (infinite into a lethal cell, so no
         path passes one; the start must not be lethal), diagonals also infinite past a lethal corner.
+        The path is the one of ``scipy.sparse.csgraph.dijkstra``'s predecessors: a cell's predecessor is the
+        neighbour first settled among those reaching it at its cost, i.e. the one of least cost; when two of
+        them tie exactly, the order scipy's heap settled them in decides, so scipy's search is run.
         """
         blocked = lethal.reshape(-1)
         entry_cost = np.where(blocked, np.inf, cell_cost.reshape(-1))
-        weights = self._lengths_m * entry_cost[self.targets]
+        path, tied = _cheapest_path(entry_cost, blocked, self.geometry.width_cells, self._orthogonal_m,
+                                    self._diagonal_m, start, goal)
+        if tied:
+            return self._scipy_shortest(entry_cost, blocked, start, goal)
+        return path if len(path) else None
+
+    def _scipy_shortest(self, entry_cost: np.ndarray, blocked: np.ndarray, start: int,
+                        goal: int) -> Optional[np.ndarray]:
+        targets, lengths_m, diagonal, corner_a, corner_b, indptr = self._csr
+        weights = lengths_m * entry_cost[targets]
         corner_block = np.where(blocked, np.inf, 0.0)
-        weights[self._diagonal] += corner_block[self._corner_a] + corner_block[self._corner_b]
+        weights[diagonal] += corner_block[corner_a] + corner_block[corner_b]
         size = entry_cost.size
-        graph = csr_matrix((weights, self.targets, self._indptr), shape=(size, size))
+        graph = csr_matrix((weights, targets, indptr), shape=(size, size))
         distance, predecessors = dijkstra(graph, directed=True, indices=start, return_predecessors=True)
         if not np.isfinite(distance[goal]):
             return None
@@ -94,23 +118,138 @@ class GridGraph:
         return np.array(path[::-1])
 
 
+@numba.njit(cache=True)
+def _settle(entry_cost, blocked, width, orthogonal_m, diagonal_m, start, goal):
+    """Dijkstra from ``start`` until ``goal`` is settled, on an indexed binary heap written out in the loop (helper
+    calls with array arguments cost reference counting per move): the path cost of every settled cell (the
+    floats of any exact Dijkstra: each is its least ``neighbour cost + move cost``) and which cells are settled.
+    A move costs its length times the entry cost of the cell it enters; a diagonal past a blocked corner is
+    no move."""
+    size_cells = len(entry_cost)
+    height = size_cells // width
+    cost = np.full(size_cells, np.inf)
+    settled = np.zeros(size_cells, dtype=np.bool_)
+    heap = np.empty(size_cells, dtype=np.int64)
+    slot_of = np.full(size_cells, -1, dtype=np.int64)
+    cost[start], heap[0], slot_of[start], size = 0.0, start, 0, 1
+    while size > 0:
+        cell = heap[0]
+        settled[cell] = True
+        if cell == goal:
+            break
+        size -= 1
+        last, slot = heap[size], 0
+        while 2 * slot + 1 < size:
+            child = 2 * slot + 1
+            if child + 1 < size and cost[heap[child + 1]] < cost[heap[child]]:
+                child += 1
+            if not cost[heap[child]] < cost[last]:
+                break
+            heap[slot] = heap[child]
+            slot_of[heap[slot]] = slot
+            slot = child
+        heap[slot], slot_of[last] = last, slot
+        x, y = cell % width, cell // width
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                if (dx == 0 and dy == 0) or not (0 <= x + dx < width and 0 <= y + dy < height):
+                    continue
+                target = cell + dy * width + dx
+                if settled[target]:
+                    continue
+                if dx == 0 or dy == 0:
+                    reached = cost[cell] + orthogonal_m * entry_cost[target]
+                elif blocked[cell + dx] or blocked[cell + dy * width]:
+                    continue
+                else:
+                    reached = cost[cell] + diagonal_m * entry_cost[target]
+                if not reached < cost[target]:
+                    continue
+                cost[target] = reached
+                slot = slot_of[target]
+                if slot < 0:
+                    slot, size = size, size + 1
+                while slot > 0 and reached < cost[heap[(slot - 1) // 2]]:
+                    heap[slot] = heap[(slot - 1) // 2]
+                    slot_of[heap[slot]] = slot
+                    slot = (slot - 1) // 2
+                heap[slot], slot_of[target] = target, slot
+    return cost, settled
+
+
+@numba.njit(cache=True)
+def _cheapest_path(entry_cost, blocked, width, orthogonal_m, diagonal_m, start, goal):
+    """Flat cells of the cheapest path start -> goal (empty when the goal cannot be reached) with scipy's
+    predecessors (see :meth:`GridGraph.shortest`), and whether an exact tie left a predecessor open."""
+    cost, settled = _settle(entry_cost, blocked, width, orthogonal_m, diagonal_m, start, goal)
+    if not settled[goal]:
+        return np.zeros(0, dtype=np.int64), False
+    height = len(entry_cost) // width
+    reverse = [goal]
+    cell = goal
+    while cell != start:
+        best, tied = -1, False
+        x, y = cell % width, cell // width
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                if (dx == 0 and dy == 0) or not (0 <= x - dx < width and 0 <= y - dy < height):
+                    continue
+                source = cell - dy * width - dx
+                if not settled[source]:
+                    continue
+                if dx == 0 or dy == 0:
+                    reached = cost[source] + orthogonal_m * entry_cost[cell]
+                elif blocked[source + dx] or blocked[source + dy * width]:
+                    continue
+                else:
+                    reached = cost[source] + diagonal_m * entry_cost[cell]
+                if reached != cost[cell]:
+                    continue
+                if best < 0 or cost[source] < cost[best]:
+                    best, tied = source, False
+                elif cost[source] == cost[best]:
+                    tied = True
+        if tied:
+            return np.zeros(0, dtype=np.int64), True
+        reverse.append(best)
+        cell = best
+    return np.array(reverse[::-1], dtype=np.int64), False
+
+
 def segments_clear(layers: GridLayers, start_xy: np.ndarray, ends_xy: np.ndarray) -> np.ndarray:
     """For each segment start -> end (ends (N, 2)): no lethal cell on it, all its cells inside the grid, and
     no cell costlier (closer to obstacles) than the costlier of its two end cells plus one cell's worth."""
     ends = np.asarray(ends_xy, dtype=float).reshape(-1, 2)
-    if len(ends) == 0:
-        return np.zeros(0, dtype=bool)
-    cells, valid = traverse(layers.geometry, start_xy, ends)
-    inside = layers.geometry.contains(cells)
-    ix = np.clip(cells[..., 0], 0, layers.geometry.width_cells - 1)
-    iy = np.clip(cells[..., 1], 0, layers.geometry.height_cells - 1)
-    lethal = layers.lethal[iy, ix]
-    cost = layers.clearance_cost[iy, ix]
-    last = valid.sum(axis=1) - 1
-    rows = np.arange(len(ends))
-    allowed = np.maximum(cost[:, 0], cost[rows, last]) + layers.cost_per_cell
-    bad = valid & (~inside | lethal | (cost > allowed[:, None]))
-    return ~np.any(bad, axis=1)
+    geometry = layers.geometry
+    return _segments_clear(layers.lethal, layers.clearance_cost, layers.cost_per_cell,
+                           *geometry.to_cell_coordinates(start_xy), geometry.to_cell_coordinates(ends))
+
+
+@numba.njit(cache=True)
+def _clipped_cost(clearance_cost, ix, iy):
+    height, width = clearance_cost.shape
+    return clearance_cost[min(max(iy, 0), height - 1), min(max(ix, 0), width - 1)]
+
+
+@numba.njit(cache=True)
+def _segments_clear(lethal, clearance_cost, cost_per_cell, start_x, start_y, end_cells):
+    """:func:`segments_clear` on the cell walks (:func:`~iapf_planner.occupancy_grid.segment_cell`) from the
+    continuous cell coordinates ``start`` to each of ``end_cells``."""
+    height, width = lethal.shape
+    clear = np.ones(len(end_cells), dtype=np.bool_)
+    for segment in range(len(end_cells)):
+        delta_x, delta_y = end_cells[segment, 0] - start_x, end_cells[segment, 1] - start_y
+        steps = segment_steps(delta_x, delta_y)
+        first_x, first_y = segment_cell(start_x, start_y, delta_x, delta_y, steps, 0)
+        last_x, last_y = segment_cell(start_x, start_y, delta_x, delta_y, steps, steps)
+        allowed = (max(_clipped_cost(clearance_cost, first_x, first_y), _clipped_cost(clearance_cost, last_x, last_y))
+                   + cost_per_cell)
+        for k in range(steps + 1):
+            ix, iy = segment_cell(start_x, start_y, delta_x, delta_y, steps, k)
+            if not (0 <= ix < width and 0 <= iy < height) or lethal[iy, ix] or clearance_cost[iy, ix] > allowed:
+                clear[segment] = False
+                break
+    return clear
 
 
 def shortcut(layers: GridLayers, points_xy: np.ndarray) -> np.ndarray:
@@ -188,10 +327,23 @@ def path_blocked(layers: GridLayers, path: GlobalPath) -> bool:
     """Whether a lethal cell (or the grid's edge) now lies on the path's polyline."""
     if not path.found or len(path.points_xy) < 2:
         return False
-    cells, valid = traverse(layers.geometry, path.points_xy[:-1], path.points_xy[1:])
-    cells = cells[valid]
-    inside = layers.geometry.contains(cells)
-    return bool(not np.all(inside) or np.any(layers.lethal[cells[:, 1], cells[:, 0]]))
+    return _polyline_blocked(layers.lethal, layers.geometry.to_cell_coordinates(path.points_xy))
+
+
+@numba.njit(cache=True)
+def _polyline_blocked(lethal, vertex_cells):
+    """Whether a cell walk along the polyline through ``vertex_cells`` (continuous cell coordinates) leaves the
+    grid or enters a lethal cell."""
+    height, width = lethal.shape
+    for segment in range(len(vertex_cells) - 1):
+        start_x, start_y = vertex_cells[segment]
+        delta_x, delta_y = vertex_cells[segment + 1, 0] - start_x, vertex_cells[segment + 1, 1] - start_y
+        steps = segment_steps(delta_x, delta_y)
+        for k in range(steps + 1):
+            ix, iy = segment_cell(start_x, start_y, delta_x, delta_y, steps, k)
+            if not (0 <= ix < width and 0 <= iy < height) or lethal[iy, ix]:
+                return True
+    return False
 
 
 def distance_to_polyline_m(points_xy: np.ndarray, xy: np.ndarray) -> tuple[float, float]:

@@ -4,7 +4,7 @@ Section 7 of Tang et al. (Sensors 2024) names the IAPF's weakness, being local, 
 proposes a hybrid with a global algorithm such as A* on a map built online ("SLAM-based terrain
 construction"). This module is that map: a fixed map-frame grid of log-odds (0 = unknown, Thrun et al.,
 Probabilistic Robotics Ch. 9), updated per scan with a hit at each return and a miss at every cell a beam
-crosses before it (all beams at once, a vectorised DDA), clamped to ``[log_odds_min, log_odds_max]``.
+crosses before it (a DDA walk along each beam), clamped to ``[log_odds_min, log_odds_max]``.
 
 Layers for planning (:class:`GridLayers`), from the Euclidean distance of each cell to the nearest occupied
 cell or to the grid's edge (the map ends there: a path must not lead the robot off it, so the edge counts
@@ -17,14 +17,20 @@ A site map (``nav_msgs/OccupancyGrid`` on ``/map``, what Nav2's static layer rea
 (:meth:`OccupancyGrid.seed`): its occupied cells start at ``log_odds_max``, its free cells at ``log_odds_min``,
 its unknown cells unknown; the scans keep updating on top, so an obstacle that is new or gone since the map
 was made is learnt in a few scans (3 hits, 8 misses with the default log-odds).
+
+The scan update, the distance transform and the inflation are loops compiled with numba
+(``@numba.njit(cache=True)``, the same IEEE operations as the array code they replaced): as dozens of numpy
+operations per scan they took several milliseconds, most of the closed loop's budget. The cell walk
+(:func:`segment_steps`, :func:`segment_cell`) is shared with the line-of-sight tests of
+:mod:`iapf_planner.global_path`.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
-from scipy import ndimage
 
 
 @dataclass(frozen=True)
@@ -77,22 +83,119 @@ class GridGeometry:
         return self.origin_xy + (np.asarray(cells, dtype=float) + 0.5) * self.resolution_m
 
 
-def traverse(geometry: GridGeometry, start_xy: np.ndarray, end_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cells crossed by each segment start -> end, all segments at once (DDA at one-cell steps).
+@numba.njit(cache=True)
+def segment_steps(delta_x: float, delta_y: float) -> int:
+    """Samples of the DDA walk along a segment of ``(delta_x, delta_y)`` cells, minus one: the larger axis extent
+    rounded up. Sample 0 is the start cell, the last one the end cell; consecutive samples differ by at most one
+    cell per axis (an 8-connected line like Bresenham's)."""
+    return np.int64(math.ceil(max(abs(delta_x), abs(delta_y))))
 
-    ``start_xy`` (2,) or (N, 2), ``end_xy`` (N, 2). Returns ``cells`` (N, K, 2) = (ix, iy) and ``valid``
-    (N, K): sample k of segment i is valid when ``k <= n_i``, ``n_i`` = the segment's larger axis extent in
-    cells rounded up. Consecutive samples differ by at most one cell per axis (an 8-connected line like
-    Bresenham's); sample 0 is the start cell and sample ``n_i`` the end cell. Cells may lie outside the grid.
-    """
-    start = np.broadcast_to(geometry.to_cell_coordinates(start_xy), np.shape(end_xy))
-    delta = geometry.to_cell_coordinates(end_xy) - start
-    steps = np.ceil(np.max(np.abs(delta), axis=1)).astype(np.int64)
-    k = np.arange(int(steps.max(initial=0)) + 1)
-    fraction = k[None, :] / np.maximum(steps, 1)[:, None]
-    valid = k[None, :] <= steps[:, None]
-    points = start[:, None, :] + np.minimum(fraction, 1.0)[:, :, None] * delta[:, None, :]
-    return np.floor(points).astype(np.int64), valid
+
+@numba.njit(cache=True)
+def segment_cell(start_x: float, start_y: float, delta_x: float, delta_y: float, steps: int,
+                 k: int) -> tuple[int, int]:
+    """Cell ``(ix, iy)`` of sample ``k`` (0..steps) of the DDA walk from continuous cell coordinates ``start``
+    along ``delta`` (see :func:`segment_steps`). The cell may lie outside the grid."""
+    fraction = min(k / max(steps, 1), 1.0)
+    return np.int64(math.floor(start_x + fraction * delta_x)), np.int64(math.floor(start_y + fraction * delta_y))
+
+
+_MISSED, _HIT = 1, 2
+"""Marks of the cells a scan touches (a hit wins over a miss)."""
+
+
+@numba.njit(cache=True)
+def _integrate_scan(log_odds, start_x, start_y, end_cells, hit, log_odds_hit, log_odds_miss, log_odds_min,
+                    log_odds_max, occupied_log_odds):
+    """Add one scan to the log-odds in place: a miss at every grid cell a beam's walk crosses, a hit at the end
+    cell of each return, at most one per cell. Returns the box ``[[ix_min, iy_min], [ix_max, iy_max]]`` of the
+    cells that crossed the occupied threshold (``ix_max`` -1 when none did)."""
+    height, width = log_odds.shape
+    mark = np.zeros(width * height, dtype=np.int8)
+    touched = np.empty(width * height, dtype=np.int64)
+    count = 0
+    for beam in range(len(end_cells)):
+        delta_x, delta_y = end_cells[beam, 0] - start_x, end_cells[beam, 1] - start_y
+        steps = segment_steps(delta_x, delta_y)
+        for k in range(steps + 1):
+            ix, iy = segment_cell(start_x, start_y, delta_x, delta_y, steps, k)
+            if not (0 <= ix < width and 0 <= iy < height):
+                continue
+            cell = iy * width + ix
+            if mark[cell] == 0:
+                touched[count] = cell
+                count += 1
+                mark[cell] = _MISSED
+            if k == steps and hit[beam]:
+                mark[cell] = _HIT
+    box = np.array([[width, height], [-1, -1]])
+    for cell in touched[:count]:
+        iy, ix = divmod(cell, width)
+        before = log_odds[iy, ix] > occupied_log_odds
+        if mark[cell] == _HIT:
+            log_odds[iy, ix] = min(log_odds[iy, ix] + log_odds_hit, log_odds_max)
+        else:
+            log_odds[iy, ix] = max(log_odds[iy, ix] + log_odds_miss, log_odds_min)
+        if before != (log_odds[iy, ix] > occupied_log_odds):
+            box[0, 0], box[0, 1] = min(box[0, 0], ix), min(box[0, 1], iy)
+            box[1, 0], box[1, 1] = max(box[1, 0], ix), max(box[1, 1], iy)
+    return box
+
+
+@numba.njit(cache=True)
+def distance_to_occupied_m(occupied, resolution_m):
+    """Euclidean distance (m) from each cell of the 2-D mask to the nearest occupied cell, inf everywhere when
+    none is: exact squared distances in cells by Meijster et al.'s two passes (2000), then ``sqrt * resolution``
+    (the values of ``scipy.ndimage.distance_transform_edt(~occupied) * resolution``)."""
+    height, width = occupied.shape
+    distance = np.full((height, width), np.inf)
+    if not occupied.any():
+        return distance
+    far = height + width
+    column = np.empty((height, width), dtype=np.int64)
+    for ix in range(width):
+        column[0, ix] = 0 if occupied[0, ix] else far
+        for iy in range(1, height):
+            column[iy, ix] = 0 if occupied[iy, ix] else column[iy - 1, ix] + 1
+        for iy in range(height - 2, -1, -1):
+            if column[iy + 1, ix] < column[iy, ix]:
+                column[iy, ix] = column[iy + 1, ix] + 1
+    sites, starts = np.empty(width, dtype=np.int64), np.empty(width, dtype=np.int64)
+    for iy in range(height):
+        g = column[iy]
+        top = 0
+        sites[0], starts[0] = 0, 0
+        for u in range(1, width):
+            while top >= 0 and ((starts[top] - sites[top]) ** 2 + g[sites[top]] ** 2
+                                > (starts[top] - u) ** 2 + g[u] ** 2):
+                top -= 1
+            if top < 0:
+                top = 0
+                sites[0] = u
+            else:
+                i = sites[top]
+                start = 1 + (u * u - i * i + g[u] * g[u] - g[i] * g[i]) // (2 * (u - i))
+                if start < width:
+                    top += 1
+                    sites[top], starts[top] = u, start
+        for u in range(width - 1, -1, -1):
+            i = sites[top]
+            distance[iy, u] = math.sqrt((u - i) ** 2 + g[i] ** 2) * resolution_m
+            if u == starts[top]:
+                top -= 1
+    return distance
+
+
+@numba.njit(cache=True)
+def _inflate(distance_m, edge_distance_m, box, radius_m, safety_m, penalty, lethal, clearance_cost):
+    """Lethal and clearance-cost layers (see the module docstring) on the cells of ``box`` ``[[ix_lo, iy_lo],
+    [ix_hi, iy_hi]]`` (exclusive upper corner), in place."""
+    reach_m = radius_m + safety_m
+    for iy in range(box[0, 1], box[1, 1]):
+        for ix in range(box[0, 0], box[1, 0]):
+            distance = min(distance_m[iy, ix], edge_distance_m[iy, ix])
+            lethal[iy, ix] = distance <= radius_m
+            clearance_cost[iy, ix] = 1.0 + penalty * min(max((reach_m - distance) / safety_m, 0.0), 1.0)
 
 
 def beam_endpoints(ranges_m: np.ndarray, angle_min_rad: float, angle_increment_rad: float, range_min_m: float,
@@ -201,6 +304,9 @@ class OccupancyGrid:
         self.log_odds = np.zeros(geometry.shape)
         self._distance_m = np.full(geometry.shape, np.inf)
         self._edge_distance_m = edge_distance_m(geometry)
+        self._lethal = np.zeros(geometry.shape, dtype=bool)
+        self._clearance_cost = np.zeros(geometry.shape)
+        self._inflate(np.array([[0, 0], [geometry.width_cells, geometry.height_cells]]))
         self._dirty: list[np.ndarray] = []
         self._layers: GridLayers | None = None
         self.revision = 0
@@ -222,26 +328,11 @@ class OccupancyGrid:
         ends, hit = ends[finite], hit[finite]
         if len(ends) == 0:
             return
-        geometry = self.geometry
-        cells, valid = traverse(geometry, origin, ends)
-        steps = valid.sum(axis=1) - 1
-        is_end = np.arange(valid.shape[1])[None, :] == steps[:, None]
-        inside = geometry.contains(cells)
-        flat = cells[..., 1] * geometry.width_cells + cells[..., 0]
-        hit_mask = np.zeros(self.log_odds.size, dtype=bool)
-        hit_mask[flat[is_end & hit[:, None] & inside]] = True
-        miss_mask = np.zeros(self.log_odds.size, dtype=bool)
-        miss_mask[flat[valid & inside]] = True
-        miss_mask &= ~hit_mask
-        hit_cells, miss_cells = np.flatnonzero(hit_mask), np.flatnonzero(miss_mask)
-        values = self.log_odds.reshape(-1)
-        touched = np.concatenate([hit_cells, miss_cells])
-        before = values[touched] > self._occupied
-        values[hit_cells] = np.minimum(values[hit_cells] + self._hit, self._max)
-        values[miss_cells] = np.maximum(values[miss_cells] + self._miss, self._min)
-        if np.any(before != (values[touched] > self._occupied)):
-            crossed = cells[valid & inside]
-            self._dirty.append(np.array([crossed.min(axis=0), crossed.max(axis=0)]))
+        flipped = _integrate_scan(self.log_odds, *self.geometry.to_cell_coordinates(origin),
+                                  self.geometry.to_cell_coordinates(ends), hit, self._hit, self._miss, self._min,
+                                  self._max, self._occupied)
+        if flipped[1, 0] >= 0:
+            self._dirty.append(flipped)
             self._layers = None
             self.revision += 1
 
@@ -267,38 +358,45 @@ class OccupancyGrid:
     def occupied(self) -> np.ndarray:
         return self.log_odds > self._occupied
 
-    def _refresh_distance(self) -> None:
-        """Distance to the nearest occupied cell, recomputed only around the cells changed since the last call.
+    def _refresh_layers(self) -> None:
+        """Distance to the nearest occupied cell and the lethal and clearance-cost layers, recomputed only around
+        the cells whose occupancy changed since the last call (into copies: layers handed out earlier stay).
 
-        Distances are needed up to ``reach`` = radius + S: cells within ``reach`` of a changed box can change,
-        and their nearest occupied cells within ``reach`` lie within ``2 reach`` of it, so the transform runs
-        on the box grown by ``2 reach`` and is written back on the box grown by ``reach``.
+        The layers need distances up to ``reach`` = radius + S (one cell more here) and only whether a distance
+        exceeds it: the distances kept are exact up to ``reach`` and beyond it stay beyond it. A change can only
+        alter the distances within ``reach`` of it, and a cell there has its nearest occupied cells within
+        ``reach``, if any, within ``2 reach`` of the change, so the transform runs on the changed box grown by
+        ``2 reach`` (exact up to ``reach`` on the box grown by ``reach``, beyond it elsewhere) and is written
+        back on the box grown by ``reach``.
         """
         reach_cells = int(math.ceil((self._radius_m + self._safety_m) / self.geometry.resolution_m)) + 1
         height, width = self.geometry.shape
         occupied = self.occupied()
+        self._lethal, self._clearance_cost = self._lethal.copy(), self._clearance_cost.copy()
         for low, high in self._dirty:
             outer_lo = np.maximum(low - 2 * reach_cells, 0)
             outer_hi = np.minimum(high + 2 * reach_cells + 1, (width, height))
-            window = occupied[outer_lo[1]:outer_hi[1], outer_lo[0]:outer_hi[0]]
-            distance = (ndimage.distance_transform_edt(~window) * self.geometry.resolution_m
-                        if window.any() else np.full(window.shape, np.inf))
+            distance = distance_to_occupied_m(occupied[outer_lo[1]:outer_hi[1], outer_lo[0]:outer_hi[0]],
+                                              self.geometry.resolution_m)
             inner_lo = np.maximum(low - reach_cells, 0)
             inner_hi = np.minimum(high + reach_cells + 1, (width, height))
             rows = slice(inner_lo[1] - outer_lo[1], inner_hi[1] - outer_lo[1])
             cols = slice(inner_lo[0] - outer_lo[0], inner_hi[0] - outer_lo[0])
             self._distance_m[inner_lo[1]:inner_hi[1], inner_lo[0]:inner_hi[0]] = distance[rows, cols]
+            self._inflate(np.array([inner_lo, inner_hi]))
         self._dirty.clear()
+
+    def _inflate(self, box: np.ndarray) -> None:
+        _inflate(self._distance_m, self._edge_distance_m, box, self._radius_m, self._safety_m, self._penalty,
+                 self._lethal, self._clearance_cost)
 
     def layers(self) -> GridLayers:
         """Lethal cells (distance to an occupied cell or the edge <= robot radius), the clearance cost and the
         unknown mask, cached."""
         if self._layers is None:
-            self._refresh_distance()
-            distance = np.minimum(self._distance_m, self._edge_distance_m)
-            depth = np.clip((self._radius_m + self._safety_m - distance) / self._safety_m, 0.0, 1.0)
-            self._layers = GridLayers(self.geometry, distance <= self._radius_m, 1.0 + self._penalty * depth,
-                                      self.log_odds == 0.0, self.occupied(),
+            self._refresh_layers()
+            self._layers = GridLayers(self.geometry, self._lethal, self._clearance_cost, self.log_odds == 0.0,
+                                      self.occupied(),
                                       self._penalty * self.geometry.resolution_m * math.sqrt(2.0) / self._safety_m)
         return self._layers
 

@@ -1,12 +1,19 @@
-"""Global path search on hand-built grid layers, line-of-sight shortcuts, replanning triggers."""
+"""Global path search on hand-built grid layers, line-of-sight shortcuts, replanning triggers; the compiled
+search and sight tests against the array code and scipy search they replaced (grid_reference.py)."""
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from iapf_planner.global_path import (FOUND, OUTSIDE_GRID, UNSOLVABLE, GridGraph, ReplanPolicy, path_blocked,
-                                      plan_path, replan_reason, segments_clear)
+from iapf_planner.global_path import (FOUND, OUTSIDE_GRID, UNSOLVABLE, GlobalPath, GridGraph, ReplanPolicy,
+                                      _cheapest_path, path_blocked, plan_path, replan_reason, segments_clear)
 from iapf_planner.occupancy_grid import GridGeometry, GridLayers
+
+_spec = importlib.util.spec_from_file_location("grid_reference", Path(__file__).with_name("grid_reference.py"))
+reference = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(reference)
 
 RES_M = 0.1
 OCTILE_OVER_EUCLID = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
@@ -163,3 +170,63 @@ def test_replan_triggers():
     assert unsolvable.status == UNSOLVABLE
     assert replan_reason(policy, 1.5, 0.0, unsolvable, free, robot, goal) is None
     assert replan_reason(policy, 2.0, 0.0, unsolvable, free, robot, goal) == "periodic"
+
+
+def random_layers(rng, shape, resolution_m=RES_M):
+    """Layers with random lethal cells and a cost field of a few levels (many exact ties) or continuous."""
+    lethal = rng.random(shape) < rng.choice([0.0, 0.05, 0.2])
+    cost = (1.0 + 0.5 * rng.integers(0, 3, shape) if rng.random() < 0.5 else 1.0 + 10.0 * rng.random(shape))
+    geometry = GridGeometry(rng.uniform(-2.0, 2.0, 2), resolution_m, shape[1], shape[0])
+    return GridLayers(geometry, lethal, cost, rng.random(shape) < 0.3, lethal.copy(), rng.uniform(0.0, 2.0))
+
+
+def test_shortest_path_is_scipys_dijkstra_path():
+    rng = np.random.default_rng(2)
+    for trial in range(150):
+        shape = tuple(int(n) for n in rng.integers(2, 50, 2))
+        grid_layers = random_layers(rng, shape, rng.choice([0.05, 0.1]))
+        free = np.flatnonzero(~grid_layers.lethal.reshape(-1))
+        if len(free) == 0:
+            continue
+        start, goal = (int(cell) for cell in rng.choice(free, 2))
+        cost = grid_layers.clearance_cost * np.where(grid_layers.unknown, 1.2, 1.0)
+        got = GridGraph(grid_layers.geometry).shortest(cost, grid_layers.lethal, start, goal)
+        expected = reference.shortest(grid_layers.geometry, cost, grid_layers.lethal, start, goal)
+        assert (got is None) == (expected is None), trial
+        if expected is not None:
+            np.testing.assert_array_equal(got, expected, err_msg=str(trial))
+
+
+def test_an_exact_tie_between_predecessors_takes_scipys_choice():
+    # around a lethal centre cell the two ways between opposite cells cost exactly the same
+    lethal = np.zeros((3, 3), bool)
+    lethal[1, 1] = True
+    graph = GridGraph(GridGeometry(np.zeros(2), RES_M, 3, 3))
+    blocked = lethal.reshape(-1)
+    for start, goal in ((0, 8), (1, 7), (5, 3)):
+        _, tied = _cheapest_path(np.where(blocked, np.inf, 1.0), blocked, 3, RES_M, math.sqrt(2.0) * RES_M, start,
+                                 goal)
+        assert tied
+        np.testing.assert_array_equal(graph.shortest(np.ones((3, 3)), lethal, start, goal),
+                                      reference.shortest(graph.geometry, np.ones((3, 3)), lethal, start, goal))
+
+
+def test_sight_and_blocked_path_tests_equal_the_array_code():
+    rng = np.random.default_rng(4)
+    clear_seen, blocked_seen = set(), set()
+    for trial in range(40):
+        grid_layers = random_layers(rng, tuple(int(n) for n in rng.integers(5, 80, 2)))
+        height, width = grid_layers.geometry.shape
+        low = grid_layers.geometry.origin_xy - 0.3
+        high = grid_layers.geometry.origin_xy + RES_M * np.array([width, height]) + 0.3
+        start, ends = rng.uniform(low, high), rng.uniform(low, high, (int(rng.integers(0, 60)), 2))
+        clear = segments_clear(grid_layers, start, ends)
+        np.testing.assert_array_equal(clear, reference.segments_clear(grid_layers, start, ends))
+        clear_seen.update(clear.tolist())
+        for count in (2, 3, 8):
+            points = rng.uniform(low + 0.3, high - 0.3, (count, 2)) if trial % 2 else rng.uniform(low, high, (count, 2))
+            path = GlobalPath(FOUND, points, 1.0, points[0], points[-1])
+            blocked = path_blocked(grid_layers, path)
+            assert blocked == reference.polyline_blocked(grid_layers, points)
+            blocked_seen.add(blocked)
+    assert clear_seen == blocked_seen == {False, True}

@@ -1,11 +1,19 @@
-"""Occupancy grid: log-odds scan updates, clamping, inflation layers, nav_msgs/OccupancyGrid convention."""
+"""Occupancy grid: log-odds scan updates, clamping, inflation layers, nav_msgs/OccupancyGrid convention; the
+compiled kernels against the array code they replaced (grid_reference.py), bit for bit."""
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
-from iapf_planner.occupancy_grid import GridGeometry, OccupancyGrid, beam_endpoints, edge_distance_m, traverse
+from iapf_planner.occupancy_grid import (GridGeometry, OccupancyGrid, beam_endpoints, distance_to_occupied_m,
+                                         edge_distance_m, segment_cell, segment_steps)
+
+_spec = importlib.util.spec_from_file_location("grid_reference", Path(__file__).with_name("grid_reference.py"))
+reference = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(reference)
 
 HIT, MISS, L_MIN, L_MAX, OCCUPIED = 0.85, -0.4, -2.0, 3.5, 0.6
 RADIUS_M, SAFETY_M, PENALTY = 0.5, 1.0, 3.0
@@ -147,15 +155,78 @@ def test_beam_endpoints_rep117():
         beam_endpoints(np.zeros(3), 0.0, 0.1, 6.0, 5.0, (0, 0, 0))
 
 
-def test_traverse_is_8_connected_from_start_to_end_cell():
+def walk(geometry, start_xy, end_xy):
+    """The cells (K, 2) of the compiled DDA walk start -> end."""
+    (start_x, start_y), (end_x, end_y) = geometry.to_cell_coordinates(np.array([start_xy, end_xy]))
+    steps = segment_steps(end_x - start_x, end_y - start_y)
+    return np.array([segment_cell(start_x, start_y, end_x - start_x, end_y - start_y, steps, k)
+                     for k in range(steps + 1)])
+
+
+def test_cell_walk_is_8_connected_from_start_to_end_cell():
     geometry = GridGeometry.from_extent(0.0, 0.0, 10.0, 10.0, 0.1)
     rng = np.random.default_rng(1)
-    ends = rng.uniform(0.0, 10.0, (50, 2))
-    cells, valid = traverse(geometry, np.array([5.02, 4.97]), ends)
-    for row, mask, end in zip(cells, valid, ends):
-        line = row[mask]
+    for end in rng.uniform(0.0, 10.0, (50, 2)):
+        line = walk(geometry, np.array([5.02, 4.97]), end)
         assert np.all(np.abs(np.diff(line, axis=0)) <= 1)
         assert tuple(line[0]) == (50, 49) and tuple(line[-1]) == tuple(np.floor(end / 0.1).astype(int))
+
+
+def test_cell_walk_equals_the_vectorised_dda():
+    rng = np.random.default_rng(7)
+    geometry = GridGeometry.from_extent(-3.3, 1.7, 9.0, 6.0, 0.07)
+    start = rng.uniform(-5.0, 8.0, 2)
+    ends = np.vstack([rng.uniform(-6.0, 9.0, (300, 2)), start + rng.normal(0.0, 0.05, (20, 2)), start[None]])
+    cells, valid = reference.traverse(geometry, start, ends)
+    for end, row, mask in zip(ends, cells, valid):
+        np.testing.assert_array_equal(walk(geometry, start, end), row[mask])
+
+
+def random_scan(rng, geometry, beams=360):
+    """A scan from a random pose: ends of random ranges (some beyond the grid, a few NaN), random hit flags."""
+    low, high = geometry.origin_xy, geometry.origin_xy + geometry.resolution_m * np.array(geometry.shape[::-1])
+    origin = rng.uniform(low - 1.0, high + 1.0)
+    angles = rng.uniform(-math.pi, math.pi, beams)
+    ranges = rng.choice([rng.uniform(0.0, 0.3), rng.uniform(0.5, 6.0)], beams) * rng.uniform(0.2, 1.0, beams)
+    ends = origin + ranges[:, None] * np.column_stack([np.cos(angles), np.sin(angles)])
+    ends[rng.random(beams) < 0.01] = np.nan
+    return origin, ends, rng.random(beams) < 0.8
+
+
+def test_scan_updates_and_layers_equal_the_array_code():
+    rng = np.random.default_rng(11)
+    for trial in range(12):
+        resolution_m = rng.choice([0.05, 0.06, 0.1])
+        geometry = GridGeometry.from_extent(*rng.uniform(-3.0, 3.0, 2), *rng.uniform(2.0, 9.0, 2), resolution_m)
+        radius_m, safety_m = rng.uniform(0.1, 0.6), rng.uniform(0.1, 1.2)
+        values = (HIT, MISS, L_MIN, L_MAX, OCCUPIED, radius_m, safety_m, rng.uniform(0.0, 10.0))
+        grid, expected = OccupancyGrid(geometry, *values), reference.ReferenceGrid(geometry, *values)
+        # three scans repeated (cells fill up and clamp) between fresh ones (cells are cleared again)
+        repeated = [random_scan(rng, geometry) for _ in range(3)]
+        for scan in range(25):
+            fresh = random_scan(rng, geometry, beams=int(rng.integers(1, 400)))
+            origin, ends, hit = repeated[scan % 3] if scan % 4 else fresh
+            revision = grid.revision
+            changed = expected.update(origin, ends, hit)
+            grid.update(origin, ends, hit)
+            np.testing.assert_array_equal(grid.log_odds, expected.log_odds)
+            assert grid.revision == revision + changed
+            if scan % 3 == 0 or scan == 24:
+                got, want = grid.layers(), expected.layers()
+                for name in ("lethal", "clearance_cost", "unknown", "occupied"):
+                    np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=f"{trial} {name}")
+                assert got.cost_per_cell == want.cost_per_cell
+        assert np.any(grid.log_odds == L_MAX) and np.any(grid.log_odds == L_MIN) and grid.occupied().any()
+
+
+def test_distance_to_occupied_equals_scipy_distance_transform():
+    rng = np.random.default_rng(5)
+    for trial in range(300):
+        shape = tuple(rng.integers(1, 70, 2))
+        occupied = rng.random(shape) < rng.choice([0.0, 0.002, 0.03, 0.3, 0.95, 1.0])
+        expected = (ndimage.distance_transform_edt(~occupied) * 0.06 if occupied.any()
+                    else np.full(shape, np.inf))
+        np.testing.assert_array_equal(distance_to_occupied_m(occupied, 0.06), expected, err_msg=str(trial))
 
 
 def test_bad_inputs_are_rejected_or_ignored():
