@@ -2,15 +2,16 @@
 
 Runs the headless closed loop (iapf_bringup.headless.run_headless: lidar, UWB and odometry in the loop) of a few
 dense-clutter worlds (sim_world.random_worlds.dense_clutter_world: training seeds with the most cylinders and a
-sparse one, plus a field drawn at an initial fill of 0.35, about 300 cylinders as in issue 11's measurement,
-not solvable for the robot but a fair load) with the small robot of issue 11 (radius 0.3 m and the scaled
-geometry of src/iapf_planner/README.md's rules: S 0.35, rho0 0.8, R0 1.2, obstacle resolution 0.1, stop margin
-0.03; the guidance grid over the world's bounds, as the suite sets it). Prints per run the sim seconds per wall
-second, the wall time per step of the sensors (sim side) and of the controller (planner pipeline), and for the
-guided runs the guidance's share of the 0.1 s control period (mean) and its longest step, then the ratios of the
-whole set, over wall time and over the process's CPU time (sim seconds per CPU second: what the loop reaches with
-a core to itself; on a shared machine the wall figure drops with the load). Targets (issue 11): IAPF + guidance
->= 100x real time, guidance within 5 % of the control period.
+sparse one, plus a field drawn at an initial fill of 0.35, not solvable for the robot but a fair load) with the
+robot and planner parameters of the scenario's robot description (`compact`) and the derived defaults; the
+guided runs get only the guidance grid over the world's bounds (grid_overrides, as the suite sets it). A short
+guided run first loads the compiled kernels, so the measured runs do not pay for it.
+Prints per run the sim seconds per wall second and per CPU second of the process, the wall time per step of
+the sensors (sim side) and of the controller (planner pipeline), and for the guided runs the guidance's share
+of the 0.1 s control period (mean over the steps of its grid updates and replanning, wall and CPU) and its
+longest step; then the same over the whole set, in this one run. CPU seconds count only this process: the
+figure the loop reaches with a core to itself, while the wall figure drops with the machine's load.
+Targets (issue 11): IAPF + guidance >= 100x real time, guidance within 5 % of the control period.
 Then the cost per call of the sim-side queries at free poses in the densest field (best of 5 passes).
 Usage: python benchmarks/bench_dense.py [sim seconds per run, default 30]
 """
@@ -21,55 +22,69 @@ import numpy as np
 
 from iapf_bringup.headless import grid_overrides, load_config, run_headless
 from iapf_bringup.speed import microseconds_per_call
-from iapf_bringup.suite import RANDOM_SPEED_MPS
 from sim_world.random_worlds import dense_clutter_world
 from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
 from uwb_lidar_sim.params import anchors_xy
 from uwb_lidar_sim.uwb_model import UwbConfig, UwbRangingModel, solve_position
 
-SMALL_ROBOT = {"robot_radius_m": 0.3, "S_m": 0.35, "rho0_m": 0.8, "R0_m": 1.2, "obstacle_resolution_m": 0.1,
-               "stop_zone_margin_m": 0.03, "robot_speed_mps": RANDOM_SPEED_MPS}
 WORLDS = (("dense_163", {"seed": 163}), ("dense_123", {"seed": 123}), ("dense_3", {"seed": 3}),
           ("fill_0.35", {"seed": 0, "fill_min": 0.35, "fill_max": 0.35}))
 """Training seeds 163 and 123 (166 and 161 cylinders, the most of the training split), 3 (31), and a 0.35 fill."""
+ALGORITHMS = ("iapf", "iapf_guided")
 CONTROL_PERIOD_S = 0.1
+WARM_UP_SIM_S = 2.0
+
+
+def planner_overrides(scenario, algorithm: str) -> dict:
+    return grid_overrides(scenario) if algorithm == "iapf_guided" else {}
+
+
+def timed_run(scenario, algorithm: str, sim_s: float):
+    """The run and its wall and CPU seconds."""
+    began, began_cpu = time.perf_counter(), time.process_time()
+    run = run_headless(scenario, algorithm, planner_overrides(scenario, algorithm), timeout_s=sim_s)
+    return run, time.perf_counter() - began, time.process_time() - began_cpu
+
+
+def share_pct(step_times_s) -> float:
+    """Mean of per-step times as a percentage of the control period."""
+    return 100.0 * float(np.mean(step_times_s)) / CONTROL_PERIOD_S
 
 
 def closed_loop(sim_s: float) -> None:
-    totals = {"iapf": [0.0, 0.0, 0.0], "iapf_guided": [0.0, 0.0, 0.0]}
-    guidance_s = []
+    warm_up = dense_clutter_world(dict(WORLDS[-1][1])).scenario
+    timed_run(warm_up, "iapf_guided", WARM_UP_SIM_S)
+    totals = {algorithm: np.zeros(3) for algorithm in ALGORITHMS}
+    guidance_s, guidance_cpu_s = [], []
     for name, values in WORLDS:
         scenario = dense_clutter_world(values).scenario
-        for algorithm in totals:
-            overrides = {**SMALL_ROBOT, **(grid_overrides(scenario) if algorithm == "iapf_guided" else {})}
-            began, began_cpu = time.perf_counter(), time.process_time()
-            run = run_headless(scenario, algorithm, overrides, timeout_s=sim_s)
-            wall_s, cpu_s = time.perf_counter() - began, time.process_time() - began_cpu
+        for algorithm in ALGORITHMS:
+            run, wall_s, cpu_s = timed_run(scenario, algorithm, sim_s)
             result = run.result
             run_sim_s = float(result.times_s[-1])
-            for index, value in enumerate((run_sim_s, wall_s, cpu_s)):
-                totals[algorithm][index] += value
+            totals[algorithm] += (run_sim_s, wall_s, cpu_s)
             line = (f"{name:10s} {len(scenario.world.static_shapes):3d} cyl {algorithm:11s} {result.outcome:12s} "
                     f"sim {run_sim_s:5.1f} s wall {wall_s:5.2f} s -> {run_sim_s / wall_s:6.1f}x "
-                    f"(cpu {run_sim_s / cpu_s:6.1f}x) | sensors "
-                    f"{1e3 * np.mean(result.sensor_times_s):5.2f} ms/step, controller "
-                    f"{1e3 * np.mean(result.controller_times_s):5.2f} ms/step")
+                    f"(cpu {run_sim_s / cpu_s:6.1f}x) | sensors {1e3 * np.mean(result.sensor_times_s):5.2f} ms/step, "
+                    f"controller {1e3 * np.mean(result.controller_times_s):5.2f} ms/step")
             if len(run.guidance_times_s):
                 guidance_s.append(run.guidance_times_s)
-                line += (f", guidance {100.0 * np.mean(run.guidance_times_s) / CONTROL_PERIOD_S:4.1f} % of the "
-                         f"period (max {1e3 * np.max(run.guidance_times_s):5.1f} ms)")
+                guidance_cpu_s.append(run.guidance_cpu_times_s)
+                line += (f", guidance {share_pct(run.guidance_times_s):4.2f} % of the period (cpu "
+                         f"{share_pct(run.guidance_cpu_times_s):4.2f} %, max "
+                         f"{1e3 * np.max(run.guidance_times_s):5.1f} ms)")
             print(line, flush=True)
     rates = {algorithm: (sim / wall, sim / cpu) for algorithm, (sim, wall, cpu) in totals.items()}
-    share = 100.0 * float(np.mean(np.concatenate(guidance_s))) / CONTROL_PERIOD_S
     print(f"overall: IAPF {rates['iapf'][0]:.1f}x (cpu {rates['iapf'][1]:.1f}x), IAPF + guidance "
           f"{rates['iapf_guided'][0]:.1f}x (cpu {rates['iapf_guided'][1]:.1f}x) real time (guided / IAPF "
-          f"{rates['iapf_guided'][0] / rates['iapf'][0]:.2f}; target >= 100x); guidance {share:.1f} % of the control "
-          f"period (target <= 5 %)")
+          f"{rates['iapf_guided'][0] / rates['iapf'][0]:.2f}, cpu {rates['iapf_guided'][1] / rates['iapf'][1]:.2f}; "
+          f"target >= 100x); guidance {share_pct(np.concatenate(guidance_s)):.2f} % of the control period (cpu "
+          f"{share_pct(np.concatenate(guidance_cpu_s)):.2f} %; target <= 5 %)")
 
 
 def components(count: int = 200) -> None:
     scenario = dense_clutter_world(dict(WORLDS[-1][1])).scenario
-    config = load_config(scenario, SMALL_ROBOT)
+    config = load_config(scenario)
     geometry = scenario.world.geometry_at(0.0)
     rng = np.random.default_rng(3)
     bounds = scenario.world.bounds

@@ -206,26 +206,31 @@ class HeadlessSensors:
 
 
 class TimedGuidance:
-    """Wraps the pipeline's :class:`~iapf_planner.guidance.GlobalGuidance` and adds up the wall time of its grid
-    updates (``on_scan``) and steps (``step``: replanning and target choice); everything else is delegated."""
+    """Wraps the pipeline's :class:`~iapf_planner.guidance.GlobalGuidance` and adds up the wall and CPU time of
+    its grid updates (``on_scan``) and steps (``step``: replanning and target choice); everything else is
+    delegated."""
 
     def __init__(self, guidance):
         self._guidance = guidance
         self.elapsed_s = 0.0
+        self.elapsed_cpu_s = 0.0
         self.replans = 0
 
     def __getattr__(self, name: str):
         return getattr(self._guidance, name)
 
-    def on_scan(self, *args, **kwargs) -> None:
-        began = time.perf_counter()
-        self._guidance.on_scan(*args, **kwargs)
+    def _timed(self, method, *args, **kwargs):
+        began, began_cpu = time.perf_counter(), time.process_time()
+        result = method(*args, **kwargs)
         self.elapsed_s += time.perf_counter() - began
+        self.elapsed_cpu_s += time.process_time() - began_cpu
+        return result
+
+    def on_scan(self, *args, **kwargs) -> None:
+        self._timed(self._guidance.on_scan, *args, **kwargs)
 
     def step(self, *args, **kwargs):
-        began = time.perf_counter()
-        result = self._guidance.step(*args, **kwargs)
-        self.elapsed_s += time.perf_counter() - began
+        result = self._timed(self._guidance.step, *args, **kwargs)
         self.replans += result.replan_reason is not None
         return result
 
@@ -236,8 +241,8 @@ class PipelineController:
     planner node receives them (odometry, UWB fixes, goal, scans), then one :meth:`NavigationPipeline.step`.
 
     Records per step the fused position estimate (NaN before the first fix), the planner mode and faults;
-    with guidance also its mode and the wall time the guidance took in the step (grid updates of the step's
-    scans + replanning), and the latest global path.
+    with guidance also its mode and the wall and CPU time the guidance took in the step (grid updates of the
+    step's scans + replanning), and the latest global path.
     """
 
     pipeline: NavigationPipeline
@@ -246,6 +251,7 @@ class PipelineController:
     faults: list = field(default_factory=list)
     guidance_modes: list = field(default_factory=list)
     guidance_times_s: list = field(default_factory=list)
+    guidance_cpu_times_s: list = field(default_factory=list)
     global_path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def __post_init__(self):
@@ -255,7 +261,7 @@ class PipelineController:
     def __call__(self, observation: Mapping[str, Any]) -> tuple[float, float]:
         pipeline = self.pipeline
         guidance = pipeline.guidance
-        guidance_before_s = guidance.elapsed_s if guidance is not None else 0.0
+        guidance_before_s = (guidance.elapsed_s, guidance.elapsed_cpu_s) if guidance is not None else (0.0, 0.0)
         pipeline.on_odometry(*observation["odometry"])
         for t_s, xy, covariance in observation["tag0_fixes"]:
             pipeline.on_tag0_fix(t_s, xy, covariance)
@@ -269,7 +275,8 @@ class PipelineController:
         self.modes.append("held" if result.output is None else result.output.mode)
         self.faults.append(result.faults)
         if guidance is not None:
-            self.guidance_times_s.append(guidance.elapsed_s - guidance_before_s)
+            self.guidance_times_s.append(guidance.elapsed_s - guidance_before_s[0])
+            self.guidance_cpu_times_s.append(guidance.elapsed_cpu_s - guidance_before_s[1])
             self.guidance_modes.append(result.guidance.mode if result.guidance is not None else "held")
             if result.guidance is not None and result.guidance.replan_reason is not None:
                 self.global_path_xy = result.guidance.path_xy
@@ -278,8 +285,8 @@ class PipelineController:
 
 @dataclass(frozen=True)
 class HeadlessRun:
-    """An episode and what the planner believed during it; with guidance its per-step modes, wall time per
-    step (s), replan count and last global path (empty otherwise)."""
+    """An episode and what the planner believed during it; with guidance its per-step modes, wall and CPU time
+    per step (s), replan count and last global path (empty otherwise)."""
 
     result: EpisodeResult
     config: HeadlessConfig
@@ -287,6 +294,7 @@ class HeadlessRun:
     modes: tuple[str, ...]
     guidance_modes: tuple[str, ...] = ()
     guidance_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    guidance_cpu_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     replans: int = 0
     global_path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
@@ -360,5 +368,6 @@ def run_headless(scenario: Scenario, algorithm: Optional[str] = None,
     estimates = np.array(controller.estimates_xy, dtype=float).reshape(-1, 2)
     guidance = controller.pipeline.guidance
     return HeadlessRun(result, config, estimates, tuple(controller.modes), tuple(controller.guidance_modes),
-                       np.array(controller.guidance_times_s, dtype=float), guidance.replans if guidance else 0,
+                       np.array(controller.guidance_times_s, dtype=float),
+                       np.array(controller.guidance_cpu_times_s, dtype=float), guidance.replans if guidance else 0,
                        controller.global_path_xy)

@@ -141,6 +141,7 @@ def zone_state(points_base: np.ndarray, zones: CollisionZones, direction: float)
     return CLEAR
 
 
+@numba.njit(cache=True)
 def stopping_speed_mps(free_m: float, decel_mps2: float, reaction_time_s: float) -> float:
     """The largest speed ``v`` that stops within ``free_m`` at ``decel_mps2`` after ``reaction_time_s``
     (``v t + v^2 / (2 a) <= d``); 0 for no free distance."""
@@ -157,11 +158,11 @@ def free_distance_m(points_base: np.ndarray, radius_m: float, v_mps: float, omeg
     points = np.ascontiguousarray(points_base, dtype=float).reshape(-1, 2)
     direction = -1.0 if v_mps < 0.0 else 1.0
     curvature = omega_radps / v_mps if v_mps else 0.0
-    return float(_free_distance(points, float(radius_m), direction, curvature))
+    return float(free_distance_on_arc(points, float(radius_m), direction, curvature))
 
 
 @numba.njit(cache=True)
-def _free_distance(points, radius, direction, curvature):
+def free_distance_on_arc(points, radius, direction, curvature):
     """:func:`free_distance_m` with travel along ``direction * x`` on a path of ``curvature`` (1/m, left > 0)."""
     sign = 1.0 if curvature >= 0.0 else -1.0
     kappa = abs(curvature)

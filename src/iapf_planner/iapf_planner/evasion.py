@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from iapf_planner.collision_monitor import free_distance_m, stopping_speed_mps
+from iapf_planner.collision_monitor import free_distance_on_arc, stopping_speed_mps
 
 
 @dataclass(frozen=True)
@@ -134,10 +134,8 @@ def evasive_twist(v_cmd_mps: float, omega_cmd_radps: float, v_mps: float, omega_
         return v_cmd_mps, omega_cmd_radps, False
     command = _command_primitive(v_cmd_mps, omega_cmd_radps, limits)
     primitives = np.vstack([command, limits.primitives()])
-    for row in primitives[1:]:
-        if row[0]:
-            free_m = free_distance_m(static_points_base, limits.radius_m, row[0], limits.first_twist(row)[1])
-            row[0] = math.copysign(min(abs(row[0]), stopping_speed_mps(free_m, decel_mps2, reaction_time_s)), row[0])
+    _cap_speeds(primitives[1:], np.ascontiguousarray(static_points_base, dtype=float).reshape(-1, 2), limits.radius_m,
+                limits.heading_gain, limits.max_turn_rate_radps, decel_mps2, reaction_time_s)
     ttc, clearance = times_to_collision(primitives, v_mps, omega_radps, moving_points_base, moving_velocity_base,
                                         limits)
     previous = _command_primitive(v_mps, omega_radps, limits)
@@ -147,6 +145,19 @@ def evasive_twist(v_cmd_mps: float, omega_cmd_radps: float, v_mps: float, omega_
     if best == 0:
         return v_cmd_mps, omega_cmd_radps, False
     return (*limits.first_twist(primitives[best]), True)
+
+
+@numba.njit(cache=True)
+def _cap_speeds(primitives, static_points, radius_m, heading_gain, max_turn_rate, decel_mps2, reaction_time_s):
+    """Each moving primitive's speed capped, in place, by the stopping bound along the arc of its first twist
+    (:func:`~iapf_planner.collision_monitor.free_distance_m` to the static points)."""
+    for k in range(len(primitives)):
+        v = primitives[k, 0]
+        if v == 0.0:
+            continue
+        omega = min(max(heading_gain * primitives[k, 1], -max_turn_rate), max_turn_rate)
+        free_m = free_distance_on_arc(static_points, radius_m, -1.0 if v < 0.0 else 1.0, omega / v)
+        primitives[k, 0] = math.copysign(min(abs(v), stopping_speed_mps(free_m, decel_mps2, reaction_time_s)), v)
 
 
 def _distance(limits: EvasionLimits, primitives: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -143,47 +143,54 @@ def _integrate_scan(log_odds, start_x, start_y, end_cells, hit, log_odds_hit, lo
 
 
 @numba.njit(cache=True)
-def distance_to_occupied_m(occupied, resolution_m):
-    """Euclidean distance (m) from each cell of the 2-D mask to the nearest occupied cell, inf everywhere when
-    none is: exact squared distances in cells by Meijster et al.'s two passes (2000), then ``sqrt * resolution``
-    (the values of ``scipy.ndimage.distance_transform_edt(~occupied) * resolution``)."""
+def distance_to_occupied_m(occupied, inner_lo_x, inner_lo_y, inner_hi_x, inner_hi_y, resolution_m, distance_m):
+    """Euclidean distance (m) from the cells ``[inner_lo, inner_hi)`` (x, y; exclusive upper corner) of the 2-D
+    mask to its nearest occupied cell, into ``distance_m`` (the inner box's shape); inf where no cell is occupied.
+    Exact squared distances in cells by Meijster et al.'s two passes (2000; the row pass only on the inner rows),
+    then ``sqrt * resolution``: the values of ``scipy.ndimage.distance_transform_edt(~occupied) * resolution``."""
     height, width = occupied.shape
-    distance = np.full((height, width), np.inf)
     if not occupied.any():
-        return distance
+        distance_m[:] = np.inf
+        return
     far = height + width
     column = np.empty((height, width), dtype=np.int64)
     for ix in range(width):
         column[0, ix] = 0 if occupied[0, ix] else far
-        for iy in range(1, height):
+    for iy in range(1, height):
+        for ix in range(width):
             column[iy, ix] = 0 if occupied[iy, ix] else column[iy - 1, ix] + 1
-        for iy in range(height - 2, -1, -1):
+    for iy in range(height - 2, -1, -1):
+        for ix in range(width):
             if column[iy + 1, ix] < column[iy, ix]:
                 column[iy, ix] = column[iy + 1, ix] + 1
     sites, starts = np.empty(width, dtype=np.int64), np.empty(width, dtype=np.int64)
-    for iy in range(height):
-        g = column[iy]
+    column_sq = np.empty(width, dtype=np.int64)
+    for iy in range(inner_lo_y, inner_hi_y):
+        for ix in range(width):
+            column_sq[ix] = column[iy, ix] * column[iy, ix]
         top = 0
         sites[0], starts[0] = 0, 0
         for u in range(1, width):
-            while top >= 0 and ((starts[top] - sites[top]) ** 2 + g[sites[top]] ** 2
-                                > (starts[top] - u) ** 2 + g[u] ** 2):
+            while top >= 0:
+                before, after = starts[top] - sites[top], starts[top] - u
+                if before * before + column_sq[sites[top]] <= after * after + column_sq[u]:
+                    break
                 top -= 1
             if top < 0:
                 top = 0
                 sites[0] = u
             else:
                 i = sites[top]
-                start = 1 + (u * u - i * i + g[u] * g[u] - g[i] * g[i]) // (2 * (u - i))
+                start = 1 + (u * u - i * i + column_sq[u] - column_sq[i]) // (2 * (u - i))
                 if start < width:
                     top += 1
                     sites[top], starts[top] = u, start
-        for u in range(width - 1, -1, -1):
+        for u in range(width - 1, inner_lo_x - 1, -1):
             i = sites[top]
-            distance[iy, u] = math.sqrt((u - i) ** 2 + g[i] ** 2) * resolution_m
+            if u < inner_hi_x:
+                distance_m[iy - inner_lo_y, u - inner_lo_x] = math.sqrt((u - i) * (u - i) + column_sq[i]) * resolution_m
             if u == starts[top]:
                 top -= 1
-    return distance
 
 
 @numba.njit(cache=True)
@@ -376,13 +383,11 @@ class OccupancyGrid:
         for low, high in self._dirty:
             outer_lo = np.maximum(low - 2 * reach_cells, 0)
             outer_hi = np.minimum(high + 2 * reach_cells + 1, (width, height))
-            distance = distance_to_occupied_m(occupied[outer_lo[1]:outer_hi[1], outer_lo[0]:outer_hi[0]],
-                                              self.geometry.resolution_m)
             inner_lo = np.maximum(low - reach_cells, 0)
             inner_hi = np.minimum(high + reach_cells + 1, (width, height))
-            rows = slice(inner_lo[1] - outer_lo[1], inner_hi[1] - outer_lo[1])
-            cols = slice(inner_lo[0] - outer_lo[0], inner_hi[0] - outer_lo[0])
-            self._distance_m[inner_lo[1]:inner_hi[1], inner_lo[0]:inner_hi[0]] = distance[rows, cols]
+            distance_to_occupied_m(occupied[outer_lo[1]:outer_hi[1], outer_lo[0]:outer_hi[0]],
+                                   *(inner_lo - outer_lo), *(inner_hi - outer_lo), self.geometry.resolution_m,
+                                   self._distance_m[inner_lo[1]:inner_hi[1], inner_lo[0]:inner_hi[0]])
             self._inflate(np.array([inner_lo, inner_hi]))
         self._dirty.clear()
 

@@ -222,11 +222,15 @@ def test_scan_updates_and_layers_equal_the_array_code():
 def test_distance_to_occupied_equals_scipy_distance_transform():
     rng = np.random.default_rng(5)
     for trial in range(300):
-        shape = tuple(rng.integers(1, 70, 2))
-        occupied = rng.random(shape) < rng.choice([0.0, 0.002, 0.03, 0.3, 0.95, 1.0])
+        height, width = (int(n) for n in rng.integers(1, 70, 2))
+        occupied = rng.random((height, width)) < rng.choice([0.0, 0.002, 0.03, 0.3, 0.95, 1.0])
         expected = (ndimage.distance_transform_edt(~occupied) * 0.06 if occupied.any()
-                    else np.full(shape, np.inf))
-        np.testing.assert_array_equal(distance_to_occupied_m(occupied, 0.06), expected, err_msg=str(trial))
+                    else np.full((height, width), np.inf))
+        low_x, high_x = np.sort(rng.integers(0, width + 1, 2)) if trial % 3 else (0, width)
+        low_y, high_y = np.sort(rng.integers(0, height + 1, 2)) if trial % 3 else (0, height)
+        distance_m = np.full((high_y - low_y, high_x - low_x), np.nan)
+        distance_to_occupied_m(occupied, low_x, low_y, high_x, high_y, 0.06, distance_m)
+        np.testing.assert_array_equal(distance_m, expected[low_y:high_y, low_x:high_x], err_msg=str(trial))
 
 
 def test_bad_inputs_are_rejected_or_ignored():
