@@ -2,7 +2,7 @@
 lidar_sim:
   ros__parameters:
     use_sim_time: true
-    scenario: experiment_arena
+    scenario: ""                       # empty: the world sim_world runs (/sim/scenario)
     rate_hz: 6.0
     beam_count: 360
     range_min_m: 0.15
@@ -11,6 +11,5 @@ lidar_sim:
     mount_x_m: 0.0
     mount_y_m: 0.0
     mount_yaw_rad: 0.0
-    max_ground_truth_age_s: 0.5
     frame_id: laser
     seed: 0

@@ -3,14 +3,15 @@ sim_world:
   ros__parameters:
     scenario: experiment_arena        # a name under config/scenarios/ or a path
     drive: joint_commands             # joint_commands (full chain) | cmd_vel (planner-only)
-    step_s: 0.05                      # sim time step (the lidar and UWB extrapolate between steps)
+    step_s: 0.05                      # sim time step (the lidar and UWB sample on the step at or after each due instant)
     real_time_factor: 0.0             # 0 = as fast as the graph keeps up (lockstep); e.g. 1.0 = wall time
-    lockstep: true                    # hold the clock while the planner has not stepped (and a command followed) for a period
-    control_period_s: 0.1
-    lockstep_timeout_s: 2.0           # wall s to wait at a tick for a command or a sensor sample
-    # Sensors the lockstep also waits for (a sample older than lockstep_sensor_max_age_s holds the clock).
-    lockstep_sensor_topics: ["/scan", "/uwb/tag0/ranges"]
-    lockstep_sensor_max_age_s: 0.2    # >= the longest sensor period (lidar 6 Hz: 0.167 s)
+    lockstep: true                    # every step waits for the sensors' samples and the planner's step on them
+    control_period_s: 0.1             # the planner's (steps at k * 0.1 s from t = 0)
+    lockstep_timeout_s: 2.0           # wall s to wait at a step for a sensor's report or the planner's answer
+    # Nodes the world waits for at t = 0 (drive cmd_vel: without hybrid_leg_kinematics).
+    lockstep_start_nodes: [lidar_sim, uwb_sim, iapf_planner, hybrid_leg_kinematics]
+    lockstep_step_topics: ["/scan"]   # the planner steps at once on each of these
+    planner_failure_end_s: 1.0        # 'failed: ...' in /iapf/status this long (sim s) ends the episode: goal_failed
     command_timeout_s: 0.5            # a silent drive input stops the robot after this (sim s)
     stop_on_collision: true
     shutdown_on_episode_end: false

@@ -4,7 +4,7 @@
 uwb_sim:
   ros__parameters:
     use_sim_time: true
-    scenario: experiment_arena
+    scenario: ""                       # empty: the world sim_world runs (/sim/scenario)
     rate_hz: 10.0
     anchor_names: [A, B, C]
     anchor_x_m: [0.0, 15.5, 0.0]
@@ -23,6 +23,5 @@ uwb_sim:
     anchor_clearance_m: 0.05
     pedestrian_clearance_m: 0.05
     pedestrian_name: ""
-    max_ground_truth_age_s: 0.5
     frame_id: map
     seed: 0

@@ -1,5 +1,7 @@
-"""lidar_sim in-process: /clock and /sim/ground_truth in, /scan out (length, ranges to a wall, stamps, frame)."""
+"""lidar_sim in-process: /sim/ground_truth in, /scan and its step reports out (length, ranges to a wall, stamps,
+frame)."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -54,28 +56,41 @@ def make_lidar(ros_context, **overrides):
     return LidarSimNode(context=ros_context, parameter_overrides=parameters)
 
 
-def run_sim(executor, probe, until_s, pose, scans, start_s=1.0, step_s=0.05, min_scans=3):
-    clock_pub = probe.create_publisher(Clock, "/clock", 10)
-    truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
+class Sim:
+    """Publishes /sim/ground_truth (and /clock) steps as sim_world does, each followed by a wait for the lidar's
+    report of the step and the scan it names."""
+
+    def __init__(self, executor, probe, reports, scans):
+        self.executor, self.reports, self.scans = executor, reports, scans
+        self.clock_pub = probe.create_publisher(Clock, "/clock", 10)
+        self.truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
+
+    def step(self, truth):
+        t_ns = truth.header.stamp.sec * 1_000_000_000 + truth.header.stamp.nanosec
+        deadline = time.monotonic() + 20.0
+        while not (self.truth_pub.get_subscription_count() and self.reports.matched()):
+            assert time.monotonic() < deadline, "the lidar did not subscribe"
+            self.executor.spin_once(timeout_sec=0.01)
+        self.truth_pub.publish(truth)
+        self.reports.wait(t_ns, {"/scan": self.scans})
+        self.clock_pub.publish(Clock(clock=truth.header.stamp))
+
+
+def run_sim(sim, until_s, pose, start_s=1.0, step_s=0.05, min_scans=3):
     t_s = start_s
-    while t_s <= until_s and len(scans) < min_scans:
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = time_msg(t_s)
-        clock_pub.publish(clock)
-        truth_pub.publish(ground_truth(t_s, *pose))
-        for _ in range(5):
-            executor.spin_once(timeout_sec=0.02)
+    while t_s <= until_s and len(sim.scans) < min_scans:
+        sim.step(ground_truth(t_s, *pose))
         t_s = round(t_s + step_s, 9)
 
 
-def test_scan_sees_the_wall_with_sim_stamps_and_metadata(ros_context, executor, scenario_file):
+def test_scan_sees_the_wall_with_sim_stamps_and_metadata(ros_context, executor, scenario_file, sensor_reports):
     lidar = make_lidar(ros_context, scenario=scenario_file, range_noise_fraction=0.01, seed=3)
     probe = Node("lidar_probe", context=ros_context)
     scans = []
     probe.create_subscription(LaserScan, "/scan", scans.append, 10)
     executor.add_node(lidar)
     executor.add_node(probe)
-    run_sim(executor, probe, until_s=20.0, pose=(3.0, 12.0, 0.0), scans=scans)
+    run_sim(Sim(executor, probe, sensor_reports, scans), until_s=20.0, pose=(3.0, 12.0, 0.0))
     assert len(scans) >= 3
     scan = scans[-1]
     assert scan.header.frame_id == "laser"
@@ -92,33 +107,29 @@ def test_scan_sees_the_wall_with_sim_stamps_and_metadata(ros_context, executor, 
     assert ranges[at_40_deg] == pytest.approx(2.0 / math.cos(math.radians(40.0)), abs=0.1)
     assert ranges[forward + 180 - 360] == math.inf  # backwards: nothing within 5 m
     stamps_s = np.array([s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in scans])
-    # Stamps are sim times the test published on /clock (0.05 s grid); the timer fires every 1/6 s of them.
+    # Stamps are the sim steps (0.05 s grid) at or after each instant k / 6 s.
     np.testing.assert_allclose(stamps_s / 0.05, np.round(stamps_s / 0.05), atol=1e-6)
     assert np.all(np.abs(np.diff(stamps_s) - 1.0 / 6.0) <= 0.05 + 1e-9)
     assert np.all(stamps_s >= 1.0) and np.all(stamps_s <= 20.0)
 
 
-def test_moving_obstacle_and_moving_robot_are_scanned_at_the_stamp_time(ros_context, executor, scenario_file):
+def test_moving_obstacle_and_moving_robot_are_scanned_at_the_stamp_time(ros_context, executor, scenario_file,
+                                                                        sensor_reports):
     """The cart's near side is at y = 16.5 - t; the robot, at x = 3 m with ground truth stamped on the 0.05 s
-    grid, drives +y at 0.4 m/s, so the range at +90 degrees is 16.5 - t - (12 + 0.4 (t - 1))."""
+    grid, drives +y at 0.4 m/s, so the range at +90 degrees is 16.5 - t - (12 + 0.4 (t - 1)): each scan is
+    taken at its step's true pose and world."""
     lidar = make_lidar(ros_context, scenario=scenario_file, range_noise_fraction=0.0)
     probe = Node("lidar_probe_moving", context=ros_context)
     scans = []
     probe.create_subscription(LaserScan, "/scan", scans.append, 10)
     executor.add_node(lidar)
     executor.add_node(probe)
-    clock_pub = probe.create_publisher(Clock, "/clock", 10)
-    truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
+    sim = Sim(executor, probe, sensor_reports, scans)
     for step in range(40):
-        t_s = 1.0 + 0.05 * step
-        truth = ground_truth(t_s - 0.05, 3.0, 12.0 + 0.4 * (t_s - 0.05 - 1.0), math.pi / 2)
-        truth.twist.twist.linear.x = 0.4  # body frame: forward = +y here; the node extrapolates 0.05 s
-        truth_pub.publish(truth)
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = time_msg(t_s)
-        clock_pub.publish(clock)
-        for _ in range(5):
-            executor.spin_once(timeout_sec=0.02)
+        t_s = round(1.0 + 0.05 * step, 9)
+        truth = ground_truth(t_s, 3.0, 12.0 + 0.4 * (t_s - 1.0), math.pi / 2)
+        truth.twist.twist.linear.x = 0.4  # body frame: forward = +y here
+        sim.step(truth)
     assert len(scans) >= 5
     for scan in scans:
         t_s = scan.header.stamp.sec + 1e-9 * scan.header.stamp.nanosec
@@ -126,20 +137,19 @@ def test_moving_obstacle_and_moving_robot_are_scanned_at_the_stamp_time(ros_cont
         assert scan.ranges[beam] == pytest.approx(16.5 - t_s - (12.0 + 0.4 * (t_s - 1.0)), abs=1e-3)
 
 
-def test_no_scan_without_ground_truth(ros_context, executor, scenario_file):
+def test_no_scan_and_no_report_without_ground_truth(ros_context, executor, scenario_file, sensor_reports):
+    """The clock alone does not make the lidar sample: it samples on sim_world's ground truth."""
     lidar = make_lidar(ros_context, scenario=scenario_file)
     probe = Node("lidar_probe_quiet", context=ros_context)
     scans = []
     probe.create_subscription(LaserScan, "/scan", scans.append, 10)
-    clock_pub = probe.create_publisher(Clock, "/clock", 10)
     executor.add_node(lidar)
     executor.add_node(probe)
+    sim = Sim(executor, probe, sensor_reports, scans)
     for step in range(30):
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = time_msg(1.0 + 0.1 * step)
-        clock_pub.publish(clock)
-        executor.spin_once(timeout_sec=0.02)
-    assert scans == []
+        sim.clock_pub.publish(Clock(clock=ground_truth(1.0 + 0.1 * step, 0.0, 0.0, 0.0).header.stamp))
+    sim.step(ground_truth(5.0, 3.0, 12.0, 0.0))  # a ground truth after the clock ticks: one scan, reported
+    assert [s.header.stamp.sec for s in scans] == [5] and sorted(sensor_reports.published) == [5_000_000_000]
 
 
 def test_bad_parameters_refuse_construction(ros_context, scenario_file):
@@ -160,17 +170,17 @@ def test_parameters_are_fixed_after_start(ros_context, scenario_file):
 
 @pytest.mark.parametrize("bad_field", ["pose", "twist"])
 def test_a_non_finite_ground_truth_gives_no_scan_then_scanning_resumes_on_a_valid_one(ros_context, executor,
-                                                                                      scenario_file, bad_field):
-    """Ground truth with NaN in its pose (or its twist, which the lidar extrapolates by): no scan and no crash
-    of the timer; the first valid ground truth brings the scans back, with the wall 2 m ahead."""
+                                                                                      scenario_file, bad_field,
+                                                                                      sensor_reports):
+    """Ground truth with NaN in its pose (or its twist): no scan but the step is reported, no crash; the first
+    valid ground truth brings the scans back, with the wall 2 m ahead."""
     lidar = make_lidar(ros_context, scenario=scenario_file, range_noise_fraction=0.0)
     probe = Node("lidar_probe_nan", context=ros_context)
     scans = []
     probe.create_subscription(LaserScan, "/scan", scans.append, 10)
-    clock_pub = probe.create_publisher(Clock, "/clock", 10)
-    truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
     executor.add_node(lidar)
     executor.add_node(probe)
+    sim = Sim(executor, probe, sensor_reports, scans)
     valid_from_s = 2.0
     for step in range(40):  # 1 s .. 2.95 s of sim time: 1 s of bad ground truth (6 lidar ticks), then 1 s valid
         t_s = round(1.0 + 0.05 * step, 9)
@@ -180,14 +190,10 @@ def test_a_non_finite_ground_truth_gives_no_scan_then_scanning_resumes_on_a_vali
                 truth.pose.pose.position.x = math.nan
             else:
                 truth.twist.twist.linear.x = math.nan
-        truth_pub.publish(truth)
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = time_msg(t_s)
-        clock_pub.publish(clock)
-        for _ in range(5):
-            executor.spin_once(timeout_sec=0.02)
+        sim.step(truth)
     stamps_s = [s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in scans]
-    assert len(scans) >= 3, stamps_s  # about 6 ticks in the valid second
+    assert len(sensor_reports.published) == 40
+    assert len(scans) >= 5, stamps_s  # 6 due instants in the valid second
     assert min(stamps_s) >= valid_from_s - 1e-9, stamps_s
     forward = int(round((0.0 - scans[-1].angle_min) / scans[-1].angle_increment))
     assert all(s.ranges[forward] == pytest.approx(2.0, abs=1e-3) for s in scans)

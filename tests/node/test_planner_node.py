@@ -1,4 +1,5 @@
 """iapf_planner in-process: sensor topics in, /cmd_vel and debug topics out; bad input and stale data."""
+import json
 import math
 import time
 
@@ -44,10 +45,15 @@ class World:
         self.probe.create_subscription(MarkerArray, "/iapf/markers", self.markers.append, 10)
         self.t_s = 0.0
 
-    def spin(self, wall_s=0.05):
-        deadline = time.monotonic() + wall_s
-        while time.monotonic() < deadline:
+    def spin_until(self, condition, timeout_s=20.0):
+        """Spin until ``condition()`` holds (a busy machine only makes it take longer)."""
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            assert time.monotonic() < deadline, "condition not met in time"
             self.executor.spin_once(timeout_sec=0.01)
+
+    def status_stamped(self, t_s, since=0):
+        return any(status.header.stamp == stamp(t_s) for status in self.statuses[since:])
 
     def publish_scan(self, ranges, angle_min=0.0, angle_increment=math.radians(1.0)):
         scan = LaserScan(angle_min=angle_min, angle_max=math.radians(359.0), angle_increment=angle_increment,
@@ -55,11 +61,16 @@ class World:
         scan.header.stamp, scan.header.frame_id = stamp(self.t_s), "laser"
         self.scan.publish(scan)
 
+    def queued(self, kinds):
+        """The planner has queued an input of every kind in ``kinds`` stamped at the current time."""
+        t_ns = stamp(self.t_s).sec * 1_000_000_000 + stamp(self.t_s).nanosec
+        return all(t_ns in self.planner._inputs.pending_ns(kind) for kind in kinds)
+
     def tick(self, ranges=None, dt_s=0.1, odom=True, fix=True, fix_x=0.0, covariance=0.01, goal_x=5.0,
              **scan_fields):
-        """Advance sim time by dt_s, publish odometry, the UWB fix, the goal and (unless None) a scan."""
+        """Advance sim time by dt_s as sim_world does: odometry, the UWB fix, the goal and (unless None) a scan
+        stamped at the new time first, the /clock tick last; wait for the planner's step at it."""
         self.t_s += dt_s
-        self.clock.publish(Clock(clock=stamp(self.t_s)))
         if odom:
             message = Odometry()
             message.header.stamp, message.header.frame_id = stamp(self.t_s), "odom"
@@ -77,7 +88,18 @@ class World:
         self.goal.publish(goal)
         if ranges is not None:
             self.publish_scan(ranges, **scan_fields)
-        self.spin()
+        kinds = ["goal"] + ["odom"] * odom + ["tag0"] * fix + ["scan"] * (ranges is not None)
+        self.spin_until(lambda: self.queued(kinds))
+        self.publish_clock()
+
+    def publish_clock(self):
+        """The /clock tick of the current time; waits for the planner's step at it (every tick of these tests
+        is a control instant or follows a scan)."""
+        before = len(self.statuses)
+        self.clock.publish(Clock(clock=stamp(self.t_s)))
+        self.spin_until(lambda: self.status_stamped(self.t_s, before))
+        if self.planner.cmd_pub.topic_name == "/cmd_vel":  # every twist before its status (tests pair them)
+            self.spin_until(lambda: len(self.twists) == len(self.statuses))
 
     def last_status(self, key):
         return {kv.key: kv.value for kv in self.statuses[-1].status[0].values}[key]
@@ -125,20 +147,40 @@ def test_stops_at_the_goal_and_reports_it(ros_context, executor):
     assert all(t.linear.x == 0.0 and t.angular.z == 0.0 for t in world.twists[-4:])
 
 
-def test_each_scan_is_stepped_at_once_and_its_stamp_reported_in_the_status(ros_context, executor):
+def test_each_scan_is_stepped_at_its_own_tick_and_its_stamp_reported_in_the_status(ros_context, executor):
     """The latency probe's pairing (benchmarks/bench_graph.py): a status whose scan_stamp_s is a scan's stamp
-    follows that scan; a rejected scan leaves the last accepted stamp."""
+    follows that scan; a scan ahead of the clock waits for the next tick, one stamped at the last tick (it came
+    late) is stepped at once; a rejected scan leaves the last accepted stamp."""
     world = World(ros_context, executor)
     for _ in range(10):
         world.tick(FREE)
     assert float(world.last_status("scan_stamp_s")) == pytest.approx(world.t_s, abs=1e-9)
-    world.t_s += 0.05  # between two clock ticks: only the scan's own step can report it
+    steps = len(world.statuses)
+    world.t_s += 0.05  # between two control instants: only the scan's own step can report it
     world.publish_scan(FREE)
-    world.spin(0.2)
-    assert world.last_status("scan_stamp_s") == f"{world.t_s:.9f}"
+    world.spin_until(lambda: world.queued(["scan"]))
+    assert len(world.statuses) == steps  # the clock has not reached the scan yet
+    world.publish_clock()
+    assert world.last_status("scan_stamp_s") == f"{world.t_s:.9f}" and len(world.statuses) == steps + 1
+    world.publish_scan(FREE)  # a second scan stamped at the last tick: late, stepped at once
+    world.spin_until(lambda: len(world.statuses) == steps + 2)
+    assert world.statuses[-1].header.stamp == stamp(world.t_s)
     accepted_s = world.t_s
     world.tick(np.full(360, np.nan))
     assert world.last_status("scan_stamp_s") == f"{accepted_s:.9f}"
+
+
+def test_the_status_reports_the_stamp_of_every_input_the_step_used(ros_context, executor):
+    """sim_world's lockstep compares these with what was published (a reading that came too late is a miss)."""
+    world = World(ros_context, executor)
+    for _ in range(5):
+        world.tick(FREE)
+    world.tick(None, fix=False)
+    stamps = json.loads(world.last_status("input_stamps"))
+    before = world.t_s - 0.1
+    assert stamps == {"/scan": pytest.approx(before), "/uwb/tag0/pose": pytest.approx(before),
+                      "/uwb/tag1/pose": None, "/odom": pytest.approx(world.t_s),
+                      "/goal_pose": pytest.approx(world.t_s)}
 
 
 def test_cmd_vel_can_be_remapped(ros_context, executor):
@@ -148,6 +190,7 @@ def test_cmd_vel_can_be_remapped(ros_context, executor):
     for _ in range(15):
         world.tick(FREE)
     assert world.planner.cmd_pub.topic_name == "/cmd_vel_raw"
+    world.spin_until(lambda: len(remapped) >= 15)
     assert len(remapped) >= 15 and remapped[-1].linear.x == pytest.approx(0.2, abs=1e-6)
     assert world.twists == [] and world.last_status("mode") == "goal"
 

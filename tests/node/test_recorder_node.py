@@ -1,4 +1,5 @@
-"""bag_recorder in-process: discovers topics, records serialized messages at sim time, survives bad paths."""
+"""bag_recorder in-process: discovers topics, records serialized messages at sim time, refuses a bag it cannot
+create, reports lost messages."""
 import time
 
 import pytest
@@ -9,7 +10,9 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 
+from iapf_bringup.recorder import BagWriteError
 from iapf_bringup.recorder_node import BagRecorderNode
+from iapf_common.parameters import ParameterError
 
 pytestmark = pytest.mark.ros
 
@@ -63,20 +66,37 @@ def test_records_scan_and_twist_at_sim_time(ros_context, executor, tmp_path):
     source.destroy_node()
 
 
-def test_unwritable_output_keeps_running_and_drops(ros_context, executor, tmp_path):
+@pytest.mark.parametrize("bad", ["unwritable_dir", "existing_bag"])
+def test_a_bag_that_cannot_be_created_refuses_to_start(ros_context, tmp_path, bad):
+    """As ``ros2 bag record`` refuses an existing output: nothing is recorded silently into the void."""
     (tmp_path / "not_a_dir").write_text("x")
+    (tmp_path / "bags" / "run").mkdir(parents=True)
+    output_dir = tmp_path / ("not_a_dir" if bad == "unwritable_dir" else "bags")
+    with pytest.raises(ParameterError, match="cannot record to"):
+        make_recorder(ros_context, output_dir=str(output_dir), bag_name="run")
+    assert list((tmp_path / "bags" / "run").iterdir()) == []
+
+
+def test_a_write_failure_keeps_recording_going_and_ends_with_exit_status_1(ros_context, executor, tmp_path,
+                                                                          monkeypatch):
     source = Node("source", context=ros_context)
     twist_pub = source.create_publisher(Twist, "/cmd_vel", 10)
-    recorder = make_recorder(ros_context, use_sim_time=False, output_dir=str(tmp_path / "not_a_dir"),
+    recorder = make_recorder(ros_context, use_sim_time=False, output_dir=str(tmp_path), bag_name="run",
                              topics="/cmd_vel")
+
+    def full_disk(*_):
+        raise BagWriteError("No space left on device")
+
+    monkeypatch.setattr(recorder._writer, "write", full_disk)
     executor.add_node(source)
     executor.add_node(recorder)
     spin_until(executor, lambda: twist_pub.get_subscription_count() > 0)
     for _ in range(3):
         twist_pub.publish(Twist())
     spin_until(executor, lambda: recorder.dropped_messages == 3)
-    assert recorder.recorded_topics == ["/cmd_vel"]
-    assert recorder.close_bag() is None
+    assert recorder.recorded_topics == ["/cmd_vel"] and recorder.exit_status == 0
+    assert recorder.close_bag() is not None
+    assert recorder.exit_status == 1
     executor.remove_node(recorder)
     recorder.destroy_node()
     source.destroy_node()

@@ -187,73 +187,103 @@ def test_a_missing_scenario_or_bad_value_refuses_to_start(ros_context, tmp_path)
                                                                Parameter("control_period_s", value=0.05)])
 
 
-def planner_status(t_s: float, faults: str) -> DiagnosticArray:
+def planner_status(t_s: float, input_stamps: dict, status: str = "ok") -> DiagnosticArray:
     message = DiagnosticArray()
     message.header.stamp = stamp(t_s)
-    message.status = [DiagnosticStatus(name="iapf_planner", values=[KeyValue(key="faults", value=faults)])]
+    message.status = [DiagnosticStatus(name="iapf_planner", message=status, values=[
+        KeyValue(key="input_stamps", value=json.dumps(input_stamps))])]
     return message
 
 
-def test_lockstep_keeps_real_time_until_the_planner_steps_with_all_its_inputs(ros_context, executor, scenario_file):
-    """A sensor process that starts (or compiles its kernels) late must not find the episode half over: while
-    the planner's status lists faults (no scan or pose yet) the world steps at real time; its first clean step
-    starts the lockstep at full speed."""
-    h = Harness(ros_context, executor, scenario_file, lockstep=True)
-    status = h.probe.create_publisher(DiagnosticArray, "/iapf/status", 10)
-    assert h.spin_until(lambda: status.get_subscription_count() > 0 and h.clocks)
-    started, t0_s = time.monotonic(), h.sim.t_s
-    while time.monotonic() - started < 1.0:
-        status.publish(planner_status(h.sim.t_s, "no scan yet; no pose yet"))
-        h.executor.spin_once(timeout_sec=0.01)
-    # Real time: at most about 1 s of sim time in 1 s of wall time (step_s 0.05 s per 0.05 s), not a burst.
-    assert 0.0 < h.sim.t_s - t0_s <= 1.25
-    assert h.sim._step_period_s() == pytest.approx(h.sim.values["step_s"])
-    status.publish(planner_status(h.sim.t_s, ""))
-    assert h.spin_until(lambda: h.sim._step_period_s() == 0.0, wall_s=5.0)
+def sensor_report(t_ns: int, node: str, published=()) -> DiagnosticArray:
+    message = DiagnosticArray()
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+    message.status = [DiagnosticStatus(name=node, values=[KeyValue(key="published", value=" ".join(published)),
+                                                          KeyValue(key="subscribers", value="")])]
+    return message
 
 
-def test_lockstep_holds_the_clock_for_a_lagging_sensor_then_stops_waiting_for_a_silent_one(
+def seconds_of(message_stamp) -> float:
+    return message_stamp.sec + message_stamp.nanosec * 1e-9
+
+
+def test_lockstep_holds_t0_for_the_start_nodes_then_each_clock_for_the_sensors_and_each_step_for_the_planner(
         ros_context, executor, scenario_file):
-    """With the planner answering every tick, a lockstep sensor decides the pace: the clock holds while its
-    latest sample is older than lockstep_sensor_max_age_s, goes on without it after lockstep_timeout_s of wall
-    time, and waits for it again once it publishes."""
-    from sensor_msgs.msg import LaserScan
+    """The world waits at t = 0 for the named nodes; each step's data go out before its clock, and the clock only
+    once the sensor has reported the step; at the planner's steps (every 0.1 s) the next step waits for its
+    status and a drive command."""
+    h = Harness(ros_context, executor, scenario_file, lockstep=True, lockstep_start_nodes=["fake_planner"],
+                lockstep_timeout_s=30.0)
+    sensor = h.probe.create_publisher(DiagnosticArray, "/sim/sensor_ticks", 10)
+    reported = []
 
-    h = Harness(ros_context, executor, scenario_file, lockstep=True, lockstep_sensor_topics=["/scan"],
-                lockstep_sensor_max_age_s=0.2, lockstep_timeout_s=2.0)
-    status, scans = h.probe.create_publisher(DiagnosticArray, "/iapf/status", 10), h.probe.create_publisher(
-        LaserScan, "/scan", 10)
+    def report(truth):  # the sensor: reports every ground truth, publishes no sample
+        t_ns = truth.header.stamp.sec * 1_000_000_000 + truth.header.stamp.nanosec
+        reported.append(t_ns)
+        sensor.publish(sensor_report(t_ns, "/sim_probe"))  # a sensor reports under its node name
 
-    def answer_the_tick(clock):  # the planner: a clean status and a command at every clock tick
-        status.publish(planner_status(clock.clock.sec + clock.clock.nanosec * 1e-9, ""))
-        h.cmd.publish(Twist())
+    h.probe.create_subscription(Odometry, "/sim/ground_truth", report, 100)
+    assert h.spin_until(lambda: len(h.truths) >= 5, wall_s=10.0)  # t = 0 republished while it waits
+    assert h.sim.t_s == 0.0 and {seconds_of(m.header.stamp) for m in h.truths} == {0.0}
+    planner = Node("fake_planner", context=ros_context)
+    executor.add_node(planner)
+    status = planner.create_publisher(DiagnosticArray, "/iapf/status", 10)
+    answered = []
 
-    h.probe.create_subscription(Clock, "/clock", answer_the_tick, 10)
+    def answer(clock):  # the planner: a status on the data of the tick and a command, at control instants
+        t_s = seconds_of(clock.clock)
+        if round(t_s * 1e9) % 100_000_000 == 0 and t_s > 0 and t_s not in answered:
+            answered.append(t_s)
+            h.cmd.publish(Twist())
+            status.publish(planner_status(t_s, {"/odom": t_s, "/scan": None}))
 
-    def spin(scanning, until=lambda: False, wall_s=20.0):
-        deadline = time.monotonic() + wall_s
-        while time.monotonic() < deadline and not until():
-            if scanning:
-                message = LaserScan()
-                message.header.stamp = stamp(h.sim.t_s)
-                scans.publish(message)
-            h.executor.spin_once(timeout_sec=0.005)
+    planner.create_subscription(Clock, "/clock", answer, 10)
+    assert h.spin_until(lambda: h.sim.t_s >= 1.0)
+    # every clock came after the ground truth of its step and after the sensor's report of it
+    truth_stamps = [seconds_of(m.header.stamp) for m in h.truths]
+    for clock in h.clocks:
+        t_s = seconds_of(clock.clock)
+        assert t_s in truth_stamps and round(t_s * 1e9) in reported
+    stepped = {seconds_of(m.header.stamp) for m in h.truths}
+    assert {round(t, 2) for t in answered} >= {round(0.1 * k, 2) for k in range(1, 10)}
+    assert all(round(t, 2) in {round(s, 2) for s in stepped} for t in answered)
+    assert h.sim.pacer.misses == 0
+    planner.destroy_node()  # the planner stops answering: the world holds at its next step (timeout 30 s)
+    assert h.spin_until(lambda: round(h.sim.t_s * 1e9) % 100_000_000 == 0 and h.sim.pacer.phase == "planning")
+    held_s = h.sim.t_s
+    h.spin_until(lambda: False, wall_s=0.5)
+    assert h.sim.t_s == held_s
 
-    assert h.spin_until(lambda: "/scan" in h.sim._sensor_subscriptions and h.sim._planner_t_s > 0.0)
-    spin(scanning=True, until=lambda: "/scan" in h.sim._sensor_stamps_s)  # matched: samples arrive
-    first_scan_s = h.sim._sensor_stamps_s["/scan"]
-    spin(scanning=True, until=lambda: h.sim.t_s > first_scan_s + 2.0)
-    last_scan_s = h.sim.t_s
-    spin(scanning=False, wall_s=0.5)  # well inside the 2 s wall timeout
-    assert last_scan_s <= h.sim.t_s <= last_scan_s + 0.2 + 0.05 + 1e-9  # held for the missing sample
-    assert h.sim.lagging_sensors() == ["/scan"]
-    spin(scanning=False, until=lambda: h.sim.t_s > last_scan_s + 1.0)  # the timeout lets the clock go on
-    assert h.sim.t_s > last_scan_s + 1.0 and h.sim.lagging_sensors() == []
-    resumed_s = h.sim.t_s
-    spin(scanning=True, until=lambda: h.sim.t_s > resumed_s + 0.5)
-    scanned_s = h.sim.t_s
-    spin(scanning=False, wall_s=0.5)
-    assert h.sim.t_s <= scanned_s + 0.2 + 0.05 + 1e-9  # publishing again: waited for again
+
+def test_a_planner_that_declares_the_goal_failed_ends_the_episode(ros_context, executor, scenario_file, tmp_path):
+    """After planner_failure_end_s of 'failed: ...' statuses: outcome goal_failed, the planner's words in the
+    summary (not a timeout); a failure that clears sooner does not end it."""
+    summary_path = tmp_path / "summary.json"
+    h = Harness(ros_context, executor, scenario_file, planner_failure_end_s=0.5, summary_path=str(summary_path))
+    status = h.probe.create_publisher(DiagnosticArray, "/iapf/status", 10)
+    assert h.spin_until(lambda: status.get_subscription_count() > 0)
+
+    def report(words, until_s):
+        while h.sim.t_s < until_s and h.sim.outcome is None:
+            status.publish(planner_status(h.sim.t_s, {}, words))
+            h.spin_until(lambda t=h.sim.t_s: h.sim.t_s > t or h.sim.outcome is not None)
+
+    report("failed: goal inside an obstacle (12 scan points within 0.5 m of it)", until_s=0.3)
+    report("ok", until_s=1.0)
+    assert h.sim.outcome is None
+    report("failed: goal inside an obstacle (12 scan points within 0.5 m of it)", until_s=3.0)
+    assert h.sim.outcome == "goal_failed"
+    summary = json.loads(summary_path.read_text())
+    assert summary["outcome"] == "goal_failed" and summary["planner_status"].startswith("failed: goal inside")
+    assert summary["sim_time_s"] < 2.0
+
+
+def test_a_sim_shut_down_before_the_episode_ends_writes_an_aborted_summary(ros_context, scenario_file, tmp_path):
+    summary_path = tmp_path / "summary.json"
+    sim = SimWorldNode(context=ros_context, parameter_overrides=[
+        Parameter("scenario", value=scenario_file), Parameter("summary_path", value=str(summary_path))])
+    sim.destroy_node()
+    assert json.loads(summary_path.read_text())["outcome"] == "aborted"
 
 
 def test_each_new_contact_publishes_one_collision_event_and_the_episode_goes_on(ros_context, executor, tmp_path):

@@ -8,7 +8,6 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Range
 
 from iapf_common.parameters import ParameterError
@@ -54,8 +53,24 @@ def make_uwb(ros_context, **overrides):
     return UwbSimNode(context=ros_context, parameter_overrides=parameters)
 
 
-def run_uwb(ros_context, executor, uwb, duration_s=3.0):
-    """Drive sim time from 1 s in 0.05 s steps with the robot standing at ROBOT_XY; collect every output."""
+def standing_truth(t_s, bad_field=None):
+    """Ground truth of the robot standing at ROBOT_XY at ``t_s``, NaN in its pose or twist with ``bad_field``."""
+    truth = Odometry()
+    set_time(truth.header.stamp, t_s)
+    truth.header.frame_id = "map"
+    truth.pose.pose.position.x, truth.pose.pose.position.y = ROBOT_XY
+    truth.pose.pose.orientation.w = 1.0
+    if bad_field == "pose":
+        truth.pose.pose.position.y = math.nan
+    elif bad_field == "twist":
+        truth.twist.twist.angular.z = math.nan
+    return truth
+
+
+def run_uwb(ros_context, executor, uwb, sensor_reports, duration_s=3.0, bad_until_s=0.0, bad_field=None):
+    """Drive sim time from 1 s in 0.05 s steps with the robot standing at ROBOT_XY (the ground truth not finite
+    before ``bad_until_s``), each step followed by a wait for the node's report and the samples it names;
+    every output."""
     probe = Node("uwb_probe", context=ros_context)
     received = {topic: [] for topic in ("/uwb/tag0/ranges", "/uwb/tag1/ranges")}
     received.update({topic: [] for topic in ("/uwb/tag0/pose", "/uwb/tag1/pose")})
@@ -63,24 +78,18 @@ def run_uwb(ros_context, executor, uwb, duration_s=3.0):
         probe.create_subscription(Range, topic, received[topic].append, 100)
     for topic in ("/uwb/tag0/pose", "/uwb/tag1/pose"):
         probe.create_subscription(PoseWithCovarianceStamped, topic, received[topic].append, 100)
-    clock_pub = probe.create_publisher(Clock, "/clock", 10)
     truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
     executor.add_node(uwb)
     executor.add_node(probe)
-    for step in range(int(duration_s / 0.05)):
-        t_s = 1.0 + 0.05 * step
-        truth = Odometry()
-        set_time(truth.header.stamp, t_s)
-        truth.header.frame_id = "map"
-        truth.pose.pose.position.x, truth.pose.pose.position.y = ROBOT_XY
-        truth.pose.pose.orientation.w = 1.0
+    deadline = time.monotonic() + 20.0
+    while not (truth_pub.get_subscription_count() and sensor_reports.matched()):
+        assert time.monotonic() < deadline, "the UWB node did not subscribe"
+        executor.spin_once(timeout_sec=0.01)
+    for step in range(int(round(duration_s / 0.05))):
+        t_s = round(1.0 + 0.05 * step, 9)
+        truth = standing_truth(t_s, bad_field if t_s < bad_until_s else None)
         truth_pub.publish(truth)
-        clock = Clock()
-        set_time(clock.clock, t_s)
-        clock_pub.publish(clock)
-        spin_deadline = time.monotonic() + 0.05  # wall time for this tick's outputs, even on a loaded machine
-        while time.monotonic() < spin_deadline:
-            executor.spin_once(timeout_sec=0.005)
+        sensor_reports.wait(truth.header.stamp.sec * 1_000_000_000 + truth.header.stamp.nanosec, received)
     return received
 
 
@@ -89,9 +98,9 @@ def pedestrian_xy(t_s):
     return np.array([1.5 + 0.3 * t_s, 12.0])
 
 
-def test_poses_of_both_tags_are_within_0_3_m_of_the_truth(ros_context, executor, scenario_file):
+def test_poses_of_both_tags_are_within_0_3_m_of_the_truth(ros_context, executor, scenario_file, sensor_reports):
     uwb = make_uwb(ros_context, scenario=scenario_file, dropout_probability=0.0, seed=1)
-    received = run_uwb(ros_context, executor, uwb)
+    received = run_uwb(ros_context, executor, uwb, sensor_reports)
     tag0, tag1 = received["/uwb/tag0/pose"], received["/uwb/tag1/pose"]
     assert len(tag0) >= 20 and len(tag1) >= 20  # 10 Hz over 3 s of sim time
     for pose in tag0:
@@ -107,13 +116,17 @@ def test_poses_of_both_tags_are_within_0_3_m_of_the_truth(ros_context, executor,
     assert np.all(np.abs(np.diff(stamps) - 0.1) <= 0.05 + 1e-9)
 
 
-def test_ranges_one_per_anchor_with_anchor_frames(ros_context, executor, scenario_file):
+def test_ranges_one_per_anchor_with_anchor_frames(ros_context, executor, scenario_file, sensor_reports):
     uwb = make_uwb(ros_context, scenario=scenario_file, dropout_probability=0.0, range_noise_std_m=0.05,
                    anchor_names=["A", "B", "C", "D"], anchor_x_m=[0.0, 15.5, 0.0, 15.5],
                    anchor_y_m=[0.0, 0.0, 25.0, 25.0])
-    received = run_uwb(ros_context, executor, uwb, duration_s=1.0)
+    received = run_uwb(ros_context, executor, uwb, sensor_reports, duration_s=1.0)
     ranges = received["/uwb/tag0/ranges"]
-    assert len(ranges) >= 4 * 5 and len(ranges) % 4 == 0
+    deadline = time.monotonic() + 20.0
+    while len(ranges) < 4 * 10:  # a round every 0.1 s from t = 1.0 s to 1.9 s, four anchors each
+        assert time.monotonic() < deadline, len(ranges)
+        executor.spin_once(timeout_sec=0.01)
+    assert len(ranges) == 4 * 10
     anchors = {"uwb_anchor_A": (0.0, 0.0), "uwb_anchor_B": (15.5, 0.0), "uwb_anchor_C": (0.0, 25.0),
                "uwb_anchor_D": (15.5, 25.0)}
     assert [r.header.frame_id for r in ranges[:4]] == list(anchors)
@@ -124,9 +137,9 @@ def test_ranges_one_per_anchor_with_anchor_frames(ros_context, executor, scenari
     assert len({stamp_s(r.header) for r in ranges[:4]}) == 1
 
 
-def test_no_fix_without_enough_ranges(ros_context, executor, scenario_file):
+def test_no_fix_without_enough_ranges(ros_context, executor, scenario_file, sensor_reports):
     uwb = make_uwb(ros_context, scenario=scenario_file, dropout_probability=1.0)
-    received = run_uwb(ros_context, executor, uwb, duration_s=1.0)
+    received = run_uwb(ros_context, executor, uwb, sensor_reports, duration_s=1.0)
     assert len(received["/uwb/tag0/ranges"]) >= 15
     assert all(math.isnan(r.range) for r in received["/uwb/tag0/ranges"])
     assert received["/uwb/tag0/pose"] == [] and received["/uwb/tag1/pose"] == []
@@ -141,39 +154,14 @@ def test_bad_parameters_refuse_construction(ros_context, scenario_file):
 
 @pytest.mark.parametrize("bad_field", ["pose", "twist"])
 def test_a_non_finite_ground_truth_gives_no_tag0_fix_then_fixes_resume_on_a_valid_one(ros_context, executor,
-                                                                                      scenario_file, bad_field):
-    """Ground truth with NaN in its pose (or twist): no Tag0 ranges or fix and no crash of the timer, while Tag1
+                                                                                      scenario_file, bad_field,
+                                                                                      sensor_reports):
+    """Ground truth with NaN in its pose (or twist): no Tag0 ranges or fix and no crash, while Tag1
     (the scripted pedestrian) keeps its fixes; the first valid ground truth brings Tag0's fixes back."""
     uwb = make_uwb(ros_context, scenario=scenario_file, dropout_probability=0.0, seed=2)
-    probe = Node("uwb_probe_nan", context=ros_context)
-    received = {topic: [] for topic in ("/uwb/tag0/ranges", "/uwb/tag0/pose", "/uwb/tag1/pose")}
-    probe.create_subscription(Range, "/uwb/tag0/ranges", received["/uwb/tag0/ranges"].append, 100)
-    for topic in ("/uwb/tag0/pose", "/uwb/tag1/pose"):
-        probe.create_subscription(PoseWithCovarianceStamped, topic, received[topic].append, 100)
-    clock_pub = probe.create_publisher(Clock, "/clock", 10)
-    truth_pub = probe.create_publisher(Odometry, "/sim/ground_truth", 10)
-    executor.add_node(uwb)
-    executor.add_node(probe)
-    valid_from_s = 2.0
-    for step in range(40):  # 1 s .. 2.95 s: 1 s of bad ground truth (10 UWB ticks), then 1 s valid
-        t_s = round(1.0 + 0.05 * step, 9)
-        truth = Odometry()
-        set_time(truth.header.stamp, t_s)
-        truth.header.frame_id = "map"
-        truth.pose.pose.position.x, truth.pose.pose.position.y = ROBOT_XY
-        truth.pose.pose.orientation.w = 1.0
-        if t_s < valid_from_s:
-            if bad_field == "pose":
-                truth.pose.pose.position.y = math.nan
-            else:
-                truth.twist.twist.angular.z = math.nan
-        truth_pub.publish(truth)
-        clock = Clock()
-        set_time(clock.clock, t_s)
-        clock_pub.publish(clock)
-        spin_deadline = time.monotonic() + 0.05
-        while time.monotonic() < spin_deadline:
-            executor.spin_once(timeout_sec=0.005)
+    valid_from_s = 2.0  # 1 s .. 2.95 s: 1 s of bad ground truth (10 UWB rounds), then 1 s valid
+    received = run_uwb(ros_context, executor, uwb, sensor_reports, duration_s=2.0, bad_until_s=valid_from_s,
+                       bad_field=bad_field)
     tag0, tag1 = received["/uwb/tag0/pose"], received["/uwb/tag1/pose"]
     tag1_during_bad = [p for p in tag1 if stamp_s(p.header) < valid_from_s - 1e-9]
     assert len(tag1_during_bad) >= 5  # the node kept ticking through the bad ground truth

@@ -158,7 +158,7 @@ class KinematicsNode(Node):
         return MarkerArray(markers=[platform, main, aux, ends])
 
 
-main = main_for(KinematicsNode)
+main = main_for(KinematicsNode, NODE_NAME, _specs_with_geometry_file)
 
 if __name__ == "__main__":
     main()

@@ -21,30 +21,40 @@ from pathlib import Path
 from typing import Sequence
 
 from iapf_bringup.bag_to_rrd import convert, how_to_open
-from iapf_bringup.launch_graph import EXIT_GOAL_NOT_REACHED, guidance_overrides, run
+from iapf_bringup.launch_graph import guidance_overrides, run
+from iapf_common.cli import run_command
+from sim_world.scenario import ScenarioError
 
 
-def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def _main(argv: Sequence[str] | None) -> int:
+    parser = argparse.ArgumentParser(prog="demo", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scenario", default="experiment_arena")
     parser.add_argument("--algorithm", choices=("apf", "iapf"), default="iapf")
     parser.add_argument("--no-guidance", action="store_true", help="the IAPF alone, without the global guidance")
     parser.add_argument("--record-dir", default="bags")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (none on a non-tty either)")
     args = parser.parse_args(argv)
     guided = args.algorithm == "iapf" and not args.no_guidance
     label = f"{args.algorithm}_guided" if guided else args.algorithm
     bag_name = f"{Path(args.scenario).stem}_{label}_{time.strftime('%Y%m%d-%H%M%S')}"
     summary = run(args.scenario, args.algorithm, record_dir=args.record_dir, bag_name=bag_name,
-                  planner_overrides=guidance_overrides(args.scenario) if guided else None)
+                  planner_overrides=guidance_overrides(args.scenario) if guided else None,
+                  progress=False if args.no_progress else None)
     bag_dir = Path(args.record_dir) / bag_name
     rrd_path = Path(args.record_dir) / f"{bag_name}.rrd"
-    report = convert(bag_dir, rrd_path)
     print("\n=== demo outcome ===")
     print(json.dumps(summary, indent=2))
-    print(f"rerun trace: {report}")
-    print(how_to_open(bag_dir, rrd_path))
-    sys.exit(0 if summary.get("reached_goal") else EXIT_GOAL_NOT_REACHED)
+    if (bag_dir / "metadata.yaml").is_file():
+        print(f"rerun trace: {convert(bag_dir, rrd_path)}")
+        print(how_to_open(bag_dir, rrd_path))
+    return summary["exit_code"]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``make demo``; the exit code of the run (README, "Exit codes")."""
+    return run_command("demo", _main, argv, input_errors=(ScenarioError,))
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

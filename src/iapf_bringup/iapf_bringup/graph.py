@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from iapf_common.params_files import section_matches, sections
 from iapf_common.paths import config_dir
 
 
@@ -22,6 +23,8 @@ class NodeLaunch:
     module: str
     node_class: str
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    shared_params_file: str | None = None
+    """A params file of the whole graph, read after the node's own (``launch_graph --params-file``)."""
 
     @property
     def params_file(self) -> Path:
@@ -29,11 +32,18 @@ class NodeLaunch:
         return config_dir() / f"{self.name}.yaml"
 
     def ros_args(self) -> list[str]:
-        """The ``--ros-args`` section: the params file, then ``-p name:=value`` for each override."""
-        args = ["--ros-args", "--params-file", str(self.params_file), "-p", "use_sim_time:=true"]
+        """The ``--ros-args`` section: the params file (and the graph's shared one, when it has a section for the
+        node), then ``-p name:=value`` for each override."""
+        args = ["--ros-args", "--params-file", str(self.params_file)]
+        if self.shared_params_file is not None and self._reads(Path(self.shared_params_file)):
+            args += ["--params-file", self.shared_params_file]
+        args += ["-p", "use_sim_time:=true"]
         for name, value in self.overrides.items():
             args += ["-p", f"{name}:={_yaml_scalar(value)}"]
         return args
+
+    def _reads(self, params_file: Path) -> bool:
+        return any(section_matches(key, f"/{self.name}") for key in sections(params_file))
 
     def command(self, python: str) -> list[str]:
         """The process command line."""
@@ -73,9 +83,12 @@ def graph(
     """
     if drive not in ("joint_commands", "cmd_vel"):
         raise ValueError(f"drive must be 'joint_commands' or 'cmd_vel', got {drive!r}")
+    lockstep_nodes = ["lidar_sim", "uwb_sim", "iapf_planner"] + (["hybrid_leg_kinematics"]
+                                                                   if drive == "joint_commands" else [])
     nodes = [
         NodeLaunch("sim_world", "sim_world.sim_world_node", "sim_world.sim_world_node:SimWorldNode",
-                   {"scenario": scenario, "drive": drive, **(sim_overrides or {})}),
+                   {"scenario": scenario, "drive": drive, "lockstep_start_nodes": lockstep_nodes,
+                    **(sim_overrides or {})}),
         NodeLaunch("lidar_sim", "uwb_lidar_sim.lidar_node", "uwb_lidar_sim.lidar_node:LidarSimNode",
                    {"scenario": scenario}),
         NodeLaunch("uwb_sim", "uwb_lidar_sim.uwb_node", "uwb_lidar_sim.uwb_node:UwbSimNode",

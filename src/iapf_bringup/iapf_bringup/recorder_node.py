@@ -2,8 +2,10 @@
 
 The ``ros2 bag record -s mcap`` of this stack: periodic graph discovery, raw (serialized) subscriptions with a
 QoS adapted to the offers (reliable / transient local only when every publisher offers it), log time = the
-node clock (sim time with ``use_sim_time``). Write failures are logged and the data dropped; the node keeps
-running. The bag is closed (summary, ``metadata.yaml``) when the node is destroyed; a recorder killed before
+node clock (sim time with ``use_sim_time``). A bag that cannot be created (an existing bag of that name, an
+unwritable directory) makes the node refuse to start (exit code 2), as ``ros2 bag record`` refuses an existing
+output. Write failures later (a full disk) are logged and the data dropped; the node keeps running and exits
+with code 1 when it stops, so the loss is not silent. The bag is closed (summary, ``metadata.yaml``) when the node is destroyed; a recorder killed before
 that leaves files complete up to their last chunk (at most ``chunk_flush_period_s`` of data lost), without
 summary and ``metadata.yaml`` (see :mod:`iapf_bringup.recorder`, :func:`iapf_bringup.bag_reader.recover_bag`).
 """
@@ -19,10 +21,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from iapf_common.messages import message_class
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
+from iapf_common.parameters import ParameterError
 from iapf_bringup import mcap_layout as layout
 from iapf_bringup.recorder import (RECORDER_PARAMETERS, RECORDER_RULES, BagWriteError, BagWriter,
                                    TopicSelection, default_bag_name)
 
+EXIT_DATA_LOST = 1
 _POLICY_NAMES = {"history": "keep_last", "reliability": "reliable", "durability": "volatile",
                  "liveliness": "automatic"}
 
@@ -66,14 +70,14 @@ class BagRecorderNode(Node):
         self.recorded_messages = 0
         self._failed_topics: set[str] = set()
         self._raw_subscriptions: dict[str, object] = {}
-        self._writer: Optional[BagWriter] = None
+        self.exit_status = 0
         try:
             self._writer = BagWriter(
                 self.bag_dir, chunk_size_bytes=p["chunk_size_bytes"], compression=p["compression"],
                 max_bag_size_bytes=p["max_bag_size_bytes"], max_bag_duration_s=p["max_bag_duration_s"])
-            self.get_logger().info(f"recording to {self.bag_dir}")
         except BagWriteError as error:
-            self.get_logger().error(f"{error}; recording nothing (messages are dropped)")
+            raise ParameterError(f"output_dir, bag_name: cannot record to {self.bag_dir}: {error}") from error
+        self.get_logger().info(f"recording to {self.bag_dir}")
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["discovery_period_s"], self.discover, clock=wall)
         if p["chunk_flush_period_s"] > 0:
@@ -87,8 +91,6 @@ class BagRecorderNode(Node):
     @property
     def topic_message_counts(self) -> dict[str, int]:
         """Messages written so far per topic."""
-        if self._writer is None:
-            return {}
         return {topic: record.message_count for topic, record in self._writer.topics.items()}
 
     def discover(self) -> None:
@@ -102,8 +104,7 @@ class BagRecorderNode(Node):
         offers = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
         try:
             msg_type = message_class(type_name)
-            if self._writer is not None:
-                self._writer.add_topic(topic, type_name, layout.qos_profiles_yaml([offered_profile(q) for q in offers]))
+            self._writer.add_topic(topic, type_name, layout.qos_profiles_yaml([offered_profile(q) for q in offers]))
         except (ImportError, AttributeError, layout.MessageDefinitionError, ValueError) as error:
             self._failed_topics.add(topic)
             self.get_logger().warning(f"not recording {topic} ({type_name}): {error}")
@@ -114,7 +115,7 @@ class BagRecorderNode(Node):
         self.get_logger().info(f"subscribed to {topic} [{type_name}]")
 
     def _on_message(self, topic: str, type_name: str, data: bytes) -> None:
-        if self._writer is None or self._writer.closed:
+        if self._writer.closed:
             self.dropped_messages += 1
             return
         try:
@@ -125,7 +126,7 @@ class BagRecorderNode(Node):
             self.get_logger().error(f"{error}; dropping data", throttle_duration_sec=5.0)
 
     def _flush(self) -> None:
-        if self._writer is None or self._writer.closed:
+        if self._writer.closed:
             return
         try:
             self._writer.flush()
@@ -133,16 +134,19 @@ class BagRecorderNode(Node):
             self.get_logger().error(str(error), throttle_duration_sec=5.0)
 
     def close_bag(self) -> Optional[layout.BagRecord]:
-        """Finish the bag (idempotent); returns its description, or None when nothing could be written."""
-        if self._writer is None:
-            return None
+        """Finish the bag (idempotent); returns its description, or None when it could not be closed."""
         try:
             bag = self._writer.close()
         except BagWriteError as error:
+            self.exit_status = EXIT_DATA_LOST
             self.get_logger().error(str(error))
             return None
-        self.get_logger().info(f"bag {self.bag_dir}: {bag.message_count} messages, "
-                               f"{self.dropped_messages} dropped")
+        if self.dropped_messages:
+            self.exit_status = EXIT_DATA_LOST
+            self.get_logger().error(f"bag {self.bag_dir}: {bag.message_count} messages, {self.dropped_messages} "
+                                    "LOST (not written)")
+        else:
+            self.get_logger().info(f"bag {self.bag_dir}: {bag.message_count} messages")
         return bag
 
     def destroy_node(self) -> None:
@@ -150,7 +154,7 @@ class BagRecorderNode(Node):
         super().destroy_node()
 
 
-main = main_for(BagRecorderNode)
+main = main_for(BagRecorderNode, "bag_recorder", RECORDER_PARAMETERS)
 
 if __name__ == "__main__":
     main()

@@ -94,7 +94,7 @@ class RerunBridgeNode(Node):
         super().destroy_node()
 
 
-main = main_for(RerunBridgeNode)
+main = main_for(RerunBridgeNode, "rerun_bridge", BRIDGE_PARAMETERS)
 
 if __name__ == "__main__":
     main()

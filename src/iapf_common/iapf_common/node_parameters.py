@@ -12,6 +12,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 
 from iapf_common.parameters import ParameterError, ParameterSpec, Rule, validate
+from iapf_common.suggest import did_you_mean
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -42,7 +43,8 @@ def _reject_undeclared_overrides(node: Node, declared: set[str]) -> None:
     unknown = sorted(name for name in given if name not in declared and name not in _FRAMEWORK_PARAMETERS
                      and not name.startswith("qos_overrides."))
     if unknown:
-        raise ParameterError("invalid parameters:\n  " + "\n  ".join(f"{name}: unknown parameter" for name in unknown))
+        raise ParameterError("invalid parameters:\n  " + "\n  ".join(
+            f"{name}: unknown parameter{did_you_mean(name, declared)}" for name in unknown))
 
 
 def declare_and_validate(node: Node, specs: Iterable[ParameterSpec], rules: Iterable[Rule] = ()) -> dict[str, Any]:

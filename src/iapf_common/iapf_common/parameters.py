@@ -16,6 +16,8 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
 
 import yaml
 
+from iapf_common.suggest import did_you_mean
+
 Rule = Callable[[Mapping[str, Any]], Optional[str]]
 """A cross-parameter rule: returns a message when the values break it, else None."""
 
@@ -77,7 +79,8 @@ def validate(
     by_name = {spec.name: spec for spec in specs}
     problems = []
     if not allow_unknown:
-        problems += [f"{name}: unknown parameter" for name in values if name not in by_name]
+        problems += [f"{name}: unknown parameter{did_you_mean(name, by_name)}" for name in values
+                     if name not in by_name]
     merged = {name: spec.default for name, spec in by_name.items()}
     for name, value in values.items():
         spec = by_name.get(name)

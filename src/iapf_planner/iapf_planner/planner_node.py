@@ -2,17 +2,22 @@
 
 Subscribes ``/scan`` (sensor_msgs/LaserScan), ``/uwb/tag0/pose`` (robot, PoseWithCovarianceStamped, map),
 ``/odom`` (nav_msgs/Odometry: heading, speed), ``/goal_pose`` (geometry_msgs/PoseStamped, may move) and
-``/uwb/tag1/pose`` (pedestrian). Never ground truth. Steps the pipeline every ``control_period_s`` of sim
-time and at once when a scan arrives, publishing ``/cmd_vel`` (geometry_msgs/Twist), ``/iapf/virtual_goal``
+``/uwb/tag1/pose`` (pedestrian). Never ground truth. Messages are queued and fed to the pipeline in stamp
+order before each step (:mod:`iapf_planner.inputs`). Steps the pipeline every ``control_period_s`` and on each
+scan: with ``use_sim_time`` on the ticks of ``/clock`` (the control instants ``k * control_period_s`` from
+t = 0, and the next tick after a scan; a scan stamped at the last tick, i.e. late for it, is stepped at once),
+otherwise on a timer and at once on each scan. Publishes ``/cmd_vel`` (geometry_msgs/Twist), ``/iapf/virtual_goal
 (PointStamped), ``/iapf/markers`` (MarkerArray: ns ``forces`` ids 0 attractive, 1 repulsive, 2 total; ns
 ``trap``) and ``/iapf/status`` (DiagnosticArray: mode, status, collision_monitor, recoveries, distance to goal,
-local minimum, faults, rejected inputs, clock jumps, guidance; see the README's "Safety layer"). With
+local minimum, faults, rejected inputs, clock jumps, guidance, ``input_stamps``: the stamp of the latest message
+of each input topic the step used; see the README's "Safety layer"). With
 ``guidance_enabled`` also ``/iapf/grid`` (nav_msgs/OccupancyGrid, transient local, ``grid_publish_period_s``)
 and ``/iapf/global_path`` (nav_msgs/Path, on every replan); with ``guidance_use_map`` it subscribes ``/map``
 (nav_msgs/OccupancyGrid, transient local, frame ``map``) and seeds the grid with it; see GUIDANCE.md.
 """
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -22,25 +27,23 @@ from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker, MarkerArray
 
-from iapf_common.frames import yaw_from_quaternion
+from iapf_common.schedule import PeriodicSchedule
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_planner.occupancy_grid import GridGeometry, SiteMap
 from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams
-from iapf_planner.pipeline import NavigationPipeline, PipelineResult, ScanReading
+from iapf_planner.inputs import CONVERTERS, InputQueue, stamps_s
+from iapf_planner.pipeline import NavigationPipeline, PipelineResult
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 GRID_PUBLISH_PERIOD_S = 1.0
 FORCE_ARROW_M_PER_UNIT = 1.0 / 400.0  # an arrow of 1 m is the IAPF far-field attraction k_ax * d0 = 400
 FORCE_ARROW_MAX_M = 3.0
-
-
-def seconds(stamp) -> float:
-    return Time.from_msg(stamp).nanoseconds * 1e-9
 
 
 def site_map_from_message(message: OccupancyGrid) -> SiteMap:
@@ -69,22 +72,35 @@ class PlannerNode(Node):
         self.virtual_goal_pub = self.create_publisher(PointStamped, "/iapf/virtual_goal", RELIABLE)
         self.markers_pub = self.create_publisher(MarkerArray, "/iapf/markers", RELIABLE)
         self.status_pub = self.create_publisher(DiagnosticArray, "/iapf/status", RELIABLE)
-        self.create_subscription(LaserScan, "/scan", self._on_scan, qos_profile_sensor_data)
-        self.create_subscription(PoseWithCovarianceStamped, "/uwb/tag0/pose", self._on_tag0, RELIABLE)
-        self.create_subscription(PoseWithCovarianceStamped, "/uwb/tag1/pose", self._on_tag1, RELIABLE)
-        self.create_subscription(Odometry, "/odom", self._on_odom, RELIABLE)
-        self.create_subscription(PoseStamped, "/goal_pose", self._on_goal, RELIABLE)
+        self._inputs = InputQueue()
+        self._input_topics = {}
+        for kind, message_type, topic, qos in (
+                ("scan", LaserScan, "/scan", qos_profile_sensor_data),
+                ("tag0", PoseWithCovarianceStamped, "/uwb/tag0/pose", RELIABLE),
+                ("tag1", PoseWithCovarianceStamped, "/uwb/tag1/pose", RELIABLE),
+                ("odom", Odometry, "/odom", RELIABLE), ("goal", PoseStamped, "/goal_pose", RELIABLE)):
+            subscription = self.create_subscription(message_type, topic,
+                                                    lambda message, k=kind: self._on_input(k, message), qos)
+            self._input_topics[kind] = subscription.topic_name
         self._site_map: SiteMap | None = None
         if self.values["guidance_enabled"] and self.values["guidance_use_map"]:
             self.create_subscription(OccupancyGrid, "/map", self._on_map, LATCHED)
         self.grid_pub = self.create_publisher(OccupancyGrid, "/iapf/grid", LATCHED)
         self.path_pub = self.create_publisher(Path, "/iapf/global_path", LATCHED)
-        self.create_timer(self.values["control_period_s"], self.control_step)
         self.create_timer(GRID_PUBLISH_PERIOD_S, self._publish_grid)
         self.last_result: PipelineResult | None = None
         self.last_step_t_s = math.nan
         self._scan_stamp_s = math.nan  # of the latest accepted scan, reported in the status (latency probes)
         self._reported = None
+        self._tick_ns: int | None = None
+        self._sim_time = self.get_parameter("use_sim_time").value
+        if self._sim_time:
+            # After the input subscriptions: an executor serving ready callbacks in creation order hands the
+            # tick over after the inputs that came with it.
+            self._control = PeriodicSchedule(self.values["control_period_s"])
+            self.create_subscription(Clock, "/clock", self._on_clock, RELIABLE)
+        else:
+            self.create_timer(self.values["control_period_s"], self.control_step)
 
     def _on_parameters_set(self, parameters) -> None:
         self.pipeline = NavigationPipeline(PlannerParams.from_values(self.values))
@@ -112,40 +128,32 @@ class PlannerNode(Node):
         self.get_logger().info(f"guidance grid seeded from /map ({info.width} x {info.height} cells of "
                                f"{info.resolution:.3f} m)")
 
-    def _on_scan(self, message: LaserScan) -> None:
-        scan = ScanReading(seconds(message.header.stamp), np.asarray(message.ranges, dtype=float),
-                           message.angle_min, message.angle_increment, message.range_min, message.range_max,
-                           message.angle_max)
-        problem = self.pipeline.on_scan(scan)
-        if problem:
-            self.get_logger().warn(f"rejecting /scan: {problem}", throttle_duration_sec=2.0)
-        else:
-            self._scan_stamp_s = scan.t_s
-        self.control_step()
+    def _on_input(self, kind: str, message) -> None:
+        reading = CONVERTERS[kind](message)
+        self._inputs.add(reading)
+        if kind == "scan" and (not self._sim_time or reading.t_ns == self._tick_ns):
+            self.control_step(None if not self._sim_time else self._tick_ns * 1e-9)
 
-    def _on_tag0(self, message: PoseWithCovarianceStamped) -> None:
-        position = message.pose.pose.position
-        covariance = np.asarray(message.pose.covariance, dtype=float).reshape(6, 6)[:2, :2]
-        self.pipeline.on_tag0_fix(seconds(message.header.stamp), (position.x, position.y), covariance)
+    def _on_clock(self, message: Clock) -> None:
+        """A tick of the sim clock: step at a control instant, or when a scan came since the last step."""
+        self._tick_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
+        if self._control.due(self._tick_ns) or self._inputs.scan_pending:
+            self.control_step(self._tick_ns * 1e-9)
 
-    def _on_tag1(self, message: PoseWithCovarianceStamped) -> None:
-        position = message.pose.pose.position
-        self.pipeline.on_tag1_fix(seconds(message.header.stamp), (position.x, position.y))
-
-    def _on_odom(self, message: Odometry) -> None:
-        pose = message.pose.pose
-        q = pose.orientation
-        self.pipeline.on_odometry(seconds(message.header.stamp), (pose.position.x, pose.position.y),
-                                  yaw_from_quaternion(q.x, q.y, q.z, q.w), message.twist.twist.linear.x)
-
-    def _on_goal(self, message: PoseStamped) -> None:
-        self.pipeline.on_goal(seconds(message.header.stamp), (message.pose.position.x, message.pose.position.y))
+    def _apply_inputs(self) -> None:
+        for reading, problem in self._inputs.apply(self.pipeline):
+            if problem:
+                self.get_logger().warn(f"rejecting /scan: {problem}", throttle_duration_sec=2.0)
+            else:
+                self._scan_stamp_s = reading.t_s
 
     # Control ----------------------------------------------------------------------------------------------
 
-    def control_step(self) -> PipelineResult:
-        """Step the pipeline at the current sim time and publish the twist and the debug topics."""
-        t_s = self._now_s()
+    def control_step(self, t_s: float | None = None) -> PipelineResult:
+        """Feed the queued inputs, step the pipeline at ``t_s`` (default: the node clock's now) and publish the
+        twist and the debug topics."""
+        t_s = self._now_s() if t_s is None else t_s
+        self._apply_inputs()
         result = self.pipeline.step(t_s)
         self.last_result, self.last_step_t_s = result, t_s
         twist = Twist()
@@ -208,6 +216,7 @@ class PlannerNode(Node):
             KeyValue(key="last_rejection", value=pipeline.last_rejection),
             KeyValue(key="clock_jumps", value=str(pipeline.clock_jumps)),
             KeyValue(key="scan_stamp_s", value=f"{self._scan_stamp_s:.9f}"),
+            KeyValue(key="input_stamps", value=json.dumps(stamps_s(self._inputs.stamps_ns, self._input_topics))),
             KeyValue(key="guidance", value=result.guidance.mode if result.guidance is not None else "off")])
         array = DiagnosticArray(status=[status])
         array.header.stamp = Time(nanoseconds=int(round(t_s * 1e9))).to_msg()
@@ -256,7 +265,7 @@ class PlannerNode(Node):
         return marker
 
 
-main = main_for(PlannerNode)
+main = main_for(PlannerNode, "iapf_planner", PLANNER_PARAMETERS)
 
 if __name__ == "__main__":
     main()

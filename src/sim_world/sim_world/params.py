@@ -13,22 +13,26 @@ SIM_WORLD_PARAMETERS = [
     ParameterSpec("step_s", 0.05, "Simulation time step (s of sim time per step).", 0.001, 0.1, read_only=True),
     ParameterSpec("real_time_factor", 0.0, "Sim seconds per wall second; 0 runs as fast as the graph keeps up "
                   "(with lockstep).", 0.0, 1000.0),
-    ParameterSpec("lockstep", True, "Hold the clock while the planner's last step (/iapf/status stamp) followed "
-                  "by a drive command is a control period old, or a lockstep sensor's latest sample is too old "
-                  "(pacing faster than real time; set false when no planner runs)."),
-    ParameterSpec("control_period_s", 0.1, "Lockstep: the planner's control period.", 0.01, 1.0,
-                  read_only=True),
-    ParameterSpec("lockstep_timeout_s", 2.0, "Wall seconds to wait for a command or a sensor sample at a tick "
-                  "before going on (the robot keeps its last command; a silent sensor is not waited for again "
-                  "until it publishes; a warning is logged).", 0.001, 60.0),
-    ParameterSpec("lockstep_sensor_topics", ["/scan", "/uwb/tag0/ranges"],
-                  "Lockstep: sensor topics (stamped messages, header first) the clock waits for, so that sensor "
-                  "processes that fall behind on a busy machine do not starve the planner of fresh data. A topic "
-                  "not heard yet is not waited for. [] = wait for the planner only.", read_only=True),
-    ParameterSpec("lockstep_sensor_max_age_s", 0.2,
-                  "Lockstep: the clock holds while a listed sensor's latest sample is older than this (s of sim "
-                  "time). Must be at least the longest listed sensor period (Delta-1A at 6 Hz: 0.167 s), or the "
-                  "clock would wait for a sample not yet due.", 0.01, 5.0),
+    ParameterSpec("lockstep", True, "Hold each step until every node has computed on its data: the clock of a "
+                  "step goes out once every simulated sensor has reported sampling it (/sim/sensor_ticks), the next "
+                  "step waits for the planner's step and drive command (/iapf/status, then a drive command) when "
+                  "the planner steps; the world waits at t = 0 for lockstep_start_nodes (pacing faster than real "
+                  "time, reproducible runs; set false when no planner runs)."),
+    ParameterSpec("control_period_s", 0.1, "Lockstep: the planner's control period (its steps at k * period from "
+                  "t = 0).", 0.01, 1.0, read_only=True),
+    ParameterSpec("lockstep_timeout_s", 2.0, "Wall seconds to wait for a sensor's report or the planner's answer "
+                  "at a step before going on (a silent sensor is not waited for again until it reports; the "
+                  "robot keeps its last command; a warning is logged).", 0.001, 60.0),
+    ParameterSpec("lockstep_start_nodes", ["lidar_sim", "uwb_sim", "iapf_planner", "hybrid_leg_kinematics"],
+                  "Lockstep: nodes that must be in the ROS graph before the world leaves t = 0 (with drive "
+                  "cmd_vel, leave out hybrid_leg_kinematics; [] = start at once).", read_only=True),
+    ParameterSpec("lockstep_step_topics", ["/scan"],
+                  "Lockstep: topics whose samples make the planner step at once (its step on each scan), so the "
+                  "next step waits for that step too.", read_only=True),
+    ParameterSpec("planner_failure_end_s", 1.0,
+                  "End the episode with outcome goal_failed once the planner's /iapf/status has said 'failed: "
+                  "...' for this long (s of sim time; a goal a passing pedestrian covers for a moment has not "
+                  "failed).", 0.0, 60.0),
     ParameterSpec("command_timeout_s", 0.5, "Sim seconds after which a silent drive input stops the robot.",
                   0.01, 10.0),
     ParameterSpec("stop_on_collision", True,
@@ -58,14 +62,7 @@ def _step_within_control_period(values):
     return None
 
 
-def _sensor_age_covers_a_step(values):
-    if values["lockstep_sensor_max_age_s"] < values["step_s"]:
-        return (f"lockstep_sensor_max_age_s ({values['lockstep_sensor_max_age_s']}) must be at least step_s "
-                f"({values['step_s']}): every step would wait for a sample that is not due")
-    return None
-
-
-SIM_WORLD_RULES = [_step_within_control_period, _sensor_age_covers_a_step]
+SIM_WORLD_RULES = [_step_within_control_period]
 
 RANDOM_WORLD_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the world generator (same seed, same world).", 0, 2**31 - 1),

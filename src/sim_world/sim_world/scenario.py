@@ -19,7 +19,8 @@ from typing import Any, Mapping, Optional, Sequence
 import numpy as np
 import yaml
 
-from iapf_common.paths import config_file
+from iapf_common.paths import config_dir, config_file
+from iapf_common.suggest import did_you_mean
 
 from sim_world.geometry import Circle, Polygon, Shape, Wall, box, signed_area
 from sim_world.motion import BackAndForthMotion, CircleMotion, LinearMotion, Motion, StaticMotion
@@ -83,9 +84,10 @@ class _Reader:
         return ".".join(part for part in (self.where, key) if part)
 
     def check_keys(self, required: Sequence[str], optional: Sequence[str] = ()) -> None:
+        allowed = sorted([*required, *optional])
         for key in self.mapping:
             if key not in required and key not in optional:
-                self.fail(f"unknown key (allowed: {sorted([*required, *optional])})", str(key))
+                self.fail(f"unknown key{did_you_mean(str(key), allowed)} (allowed: {allowed})", str(key))
         for key in required:
             if key not in self.mapping:
                 self.fail("missing required key", key)
@@ -353,4 +355,10 @@ def resolve_scenario_path(name_or_path: str) -> Path:
     try:
         return config_file(f"scenarios/{file_name}")
     except FileNotFoundError as error:
-        raise FileNotFoundError(f"scenario {name_or_path!r}: not a file, and {error}") from error
+        raise FileNotFoundError(f"scenario {name_or_path!r}: not a file, and {error}"
+                                f"{did_you_mean(Path(file_name).stem, scenario_names())}") from error
+
+
+def scenario_names() -> list[str]:
+    """The names of the scenario files under ``config/scenarios/``."""
+    return sorted(path.stem for path in (config_dir() / "scenarios").glob("*.yaml"))

@@ -2,27 +2,30 @@
 
 Publishes ``/clock``, ``/sim/ground_truth`` (nav_msgs/Odometry, map -> base_link; for sensors, recorder and
 evaluation only, never the planner), ``/odom`` (wheel odometry with drift, odom -> base_link), ``/goal_pose``,
-``/sim/world_markers`` and ``/map`` (the site map, nav_msgs/OccupancyGrid; both transient local), ``/sim/obstacles``
-and ``/sim/events`` (diagnostic_msgs/DiagnosticArray: ``sim_world/collision`` at each new contact, i.e. the step
-the body clearance goes below 0, also with ``stop_on_collision:=false``; ``sim_world/episode`` at the end, with
-the summary). Moves the robot from the
-kinematics node's ``/joint_commands`` (wheel odometry of the drive wheels; ``/legs/body_twist`` when the
-wheels are locked in foot mode) or, with ``drive:=cmd_vel``, straight from ``/cmd_vel``.
+``/sim/scenario`` (std_msgs/String, the scenario document it runs, transient local: the sensors take their world
+from it), ``/sim/world_markers`` and ``/map`` (the site map, nav_msgs/OccupancyGrid; both transient local),
+``/sim/obstacles`` and ``/sim/events`` (diagnostic_msgs/DiagnosticArray: ``sim_world/collision`` at each new
+contact, i.e. the step the body clearance goes below 0, also with ``stop_on_collision:=false``;
+``sim_world/episode`` at the end, with the summary). Moves the robot from the kinematics node's
+``/joint_commands`` (wheel odometry of the drive wheels; ``/legs/body_twist`` when the wheels are locked in foot
+mode) or, with ``drive:=cmd_vel``, straight from ``/cmd_vel``. The episode ends at the goal, a collision,
+leaving the bounds, the timeout, or when the planner has declared the goal failed (``failed: ...`` in its
+``/iapf/status``) for ``planner_failure_end_s``: outcome ``goal_failed``. Shut down before the end, it writes an
+``aborted`` summary.
 
 Pacing: a wall timer steps the world by ``step_s``; ``real_time_factor`` 0 steps as fast as the graph keeps
-up. With ``lockstep`` the clock holds whenever the planner's last step (its ``/iapf/status`` stamp) followed
-by a drive command is a whole control period old, so the planner never falls behind the world however fast it
-runs (a driver without the planner, e.g. teleop, runs with ``lockstep:=false``). It also holds while the
-latest sample on a ``lockstep_sensor_topics`` topic (``/scan``, ``/uwb/tag0/ranges``) is older than
-``lockstep_sensor_max_age_s``: sensor processes starved of CPU would otherwise fall behind the clock and leave
-the planner on a stale pose. Until the planner's first step with all its inputs (no ``faults`` in its status)
-the world keeps to real time: sensors that start late do not find the episode half over.
+up. With ``lockstep`` (:mod:`sim_world.lockstep`) each step's clock goes out once every sensor has reported
+sampling the step (``/sim/sensor_ticks``), and the next step waits for the planner's step on those samples and
+the drive command that follows; the world waits at t = 0 for ``lockstep_start_nodes``. So a run is the same
+whatever the processes' timing (a driver without the planner, e.g. teleop, runs with ``lockstep:=false``).
 """
 from __future__ import annotations
 
 import json
 import math
 import time
+
+import yaml
 from pathlib import Path
 
 from builtin_interfaces.msg import Time as TimeMsg
@@ -34,13 +37,13 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hybrid_leg_kinematics.geometry import load_robot_geometry
 from hybrid_leg_kinematics.joint_names import LEFT_DRIVE_WHEEL, RIGHT_DRIVE_WHEEL
 from hybrid_leg_kinematics.tricycle import body_twist_from_joint_state
 from iapf_common.frames import quaternion_from_yaw
-from iapf_common.messages import header_stamp_ns, message_class
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_common.parameters import ParameterError
@@ -48,7 +51,8 @@ from sim_world.markers import shape_primitives
 from sim_world.odometry import OdometryNoise, WheelOdometry
 from sim_world.params import SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
 from sim_world.runner import episode_outcome
-from sim_world.scenario import ScenarioError, load_scenario, resolve_scenario_path
+from sim_world.lockstep import LockstepPacer, SensorTick
+from sim_world.scenario import ScenarioError, load_document, resolve_scenario_path, scenario_from_mapping
 from sim_world.site_map import site_map
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -79,14 +83,46 @@ def odometry_message(t_s: float, frame: str, pose, v_mps: float, omega_radps: fl
 
 
 
-def planner_has_inputs(message: DiagnosticArray) -> bool:
-    """False while the planner's ``/iapf/status`` lists faults (no scan, pose or odometry yet, or stale): its
-    steps then only hold the robot. A status without a ``faults`` entry counts as having its inputs."""
-    for status in message.status:
-        for value in status.values:
-            if value.key == "faults":
-                return value.value == ""
-    return True
+SCENARIO_TOPIC = "/sim/scenario"
+TICKS_TOPIC = "/sim/sensor_ticks"
+WATCHDOG_PERIOD_S = 0.1
+
+
+def stamp_ns(message_stamp: TimeMsg) -> int:
+    return message_stamp.sec * 1_000_000_000 + message_stamp.nanosec
+
+
+def status_values(message: DiagnosticArray) -> dict[str, str]:
+    """The key/values of the first status of a DiagnosticArray (empty when it has none)."""
+    return {value.key: value.value for value in message.status[0].values} if message.status else {}
+
+
+def input_stamps_ns(values: dict[str, str]) -> dict[str, int | None]:
+    """The planner's ``input_stamps`` (topic -> stamp in s, or null) in integer nanoseconds."""
+    try:
+        stamps = json.loads(values.get("input_stamps", "{}"))
+    except json.JSONDecodeError:
+        return {}
+    return {topic: None if stamp is None else int(round(stamp * 1e9)) for topic, stamp in stamps.items()}
+
+
+def sensor_tick(message: DiagnosticArray) -> SensorTick | None:
+    """A ``/sim/sensor_ticks`` report as the pacer's SensorTick (None when malformed)."""
+    if not message.status:
+        return None
+    values = status_values(message)
+    subscribers = {}
+    for item in values.get("subscribers", "").split():
+        topic, _, count = item.rpartition("=")
+        if topic and count.isdigit():
+            subscribers[topic] = int(count)
+    return SensorTick(message.status[0].name, stamp_ns(message.header.stamp),
+                      tuple(values.get("published", "").split()), subscribers)
+
+
+def _fqn(name: str, namespace: str) -> str:
+    return f"{namespace.rstrip('/')}/{name}"
+
 
 class SimWorldNode(Node):
     """The simulated world and robot of one scenario episode."""
@@ -95,7 +131,8 @@ class SimWorldNode(Node):
         super().__init__("sim_world", **node_kwargs)
         self.values = values = declare_and_validate(self, SIM_WORLD_PARAMETERS, SIM_WORLD_RULES)
         try:
-            self.scenario = load_scenario(resolve_scenario_path(values["scenario"]))
+            self.scenario_document = load_document(resolve_scenario_path(values["scenario"]))
+            self.scenario = scenario_from_mapping(self.scenario_document, values["scenario"])
         except (FileNotFoundError, ScenarioError) as error:
             raise ParameterError(f"invalid parameters:\n  scenario: {error}") from error
         self.world = self.scenario.world
@@ -107,14 +144,14 @@ class SimWorldNode(Node):
         self.steps = 0
         self.outcome: str | None = None
         self.summary: dict | None = None
+        self.pacer = (LockstepPacer(values["control_period_s"], values["lockstep_timeout_s"],
+                                    values["lockstep_step_topics"], values["lockstep_start_nodes"])
+                      if values["lockstep"] else None)
         self._command = (0.0, 0.0)
         self._command_t_s = -math.inf
-        self._planner_t_s = -math.inf
         self._foot_twist = (0.0, 0.0, -math.inf)
-        self._tick_wait_started: float | None = None
-        self._sensor_stamps_s: dict[str, float] = {}
-        self._sensors_not_waited_for: set[str] = set()
-        self._sensor_subscriptions: dict[str, object] = {}
+        self._planner_status = ""
+        self._planner_failed_since_s: float | None = None
         self._path_length_m = 0.0
         self._min_clearance_m = math.inf
         self._collision_steps = 0
@@ -123,27 +160,31 @@ class SimWorldNode(Node):
         self._goal_every = max(1, int(round(1.0 / (values["goal_publish_rate_hz"] * values["step_s"]))))
         self._obstacles_every = max(1, int(round(1.0 / (values["obstacles_publish_rate_hz"] * values["step_s"]))))
         self._create_interfaces()
+        self.scenario_pub.publish(String(data=yaml.safe_dump(self.scenario_document, sort_keys=True)))
         self._publish_world_markers()
         self._publish_map()
-        self._publish_step()
+        self._publish_step(with_clock=True)
         rtf = values["real_time_factor"]
         self._wall = wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(self._step_period_s(), self._on_timer, clock=wall)
-        self.create_timer(min(0.1, values["lockstep_timeout_s"] / 4.0), self._on_lockstep_watchdog, clock=wall)
-        self._subscribe_lockstep_sensors()
+        self._timer = self.create_timer(values["step_s"] / rtf if rtf > 0 else 0.0, self._on_timer, clock=wall)
+        self.create_timer(min(WATCHDOG_PERIOD_S, values["lockstep_timeout_s"] / 4.0), self._on_watchdog, clock=wall)
         self.get_logger().info(f"scenario {self.scenario.name!r}, drive {values['drive']}, "
-                               f"step {values['step_s']} s, real_time_factor {rtf or 'max'}")
+                               f"step {values['step_s']} s, real_time_factor {rtf or 'max'}"
+                               + (f"; waiting at t = 0 for {', '.join(values['lockstep_start_nodes'])}"
+                                  if self.pacer is not None and values["lockstep_start_nodes"] else ""))
 
     def _create_interfaces(self) -> None:
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", RELIABLE)
         self.truth_pub = self.create_publisher(Odometry, "/sim/ground_truth", RELIABLE)
         self.odom_pub = self.create_publisher(Odometry, "/odom", RELIABLE)
         self.goal_pub = self.create_publisher(PoseStamped, "/goal_pose", RELIABLE)
+        self.scenario_pub = self.create_publisher(String, SCENARIO_TOPIC, LATCHED)
         self.world_pub = self.create_publisher(MarkerArray, "/sim/world_markers", LATCHED)
         self.map_pub = self.create_publisher(OccupancyGrid, "/map", LATCHED)
         self.obstacles_pub = self.create_publisher(MarkerArray, "/sim/obstacles", RELIABLE)
         self.events_pub = self.create_publisher(DiagnosticArray, "/sim/events", RELIABLE)
         self.create_subscription(DiagnosticArray, "/iapf/status", self._on_planner_status, RELIABLE)
+        self.create_subscription(DiagnosticArray, TICKS_TOPIC, self._on_sensor_tick, RELIABLE)
         if self.values["drive"] == "cmd_vel":
             self.create_subscription(Twist, "/cmd_vel", self._on_cmd_vel, RELIABLE)
         else:
@@ -155,7 +196,9 @@ class SimWorldNode(Node):
     def _accept_command(self, v_mps: float, omega_radps: float, t_s: float) -> None:
         if math.isfinite(v_mps) and math.isfinite(omega_radps):
             self._command, self._command_t_s = (v_mps, omega_radps), t_s
-            self._resume_unless_holding()
+            if self.pacer is not None:
+                self.pacer.drive_command()
+                self._advance()
         else:
             self.get_logger().warn(f"ignoring a non-finite drive command ({v_mps}, {omega_radps})")
 
@@ -176,129 +219,92 @@ class SimWorldNode(Node):
         if locked and abs(self._foot_twist[2] - stamp_s(message.header.stamp)) <= self.values["command_timeout_s"]:
             v_mps, omega_radps = self._foot_twist[:2]
         # The receipt time, not the stamp: the kinematics process stamps with its own clock, which can be a step
-        # behind ours; a command stamped before the planner step it answers would hold the lockstep until its
-        # wall timeout (seen: a 2 s stall every few seconds in the process graph).
+        # behind ours.
         self._accept_command(v_mps, omega_radps, self.t_s)
 
-    # Lockstep sensors ---------------------------------------------------------------------------------------
+    # Planner and sensors ------------------------------------------------------------------------------------
 
-    def _subscribe_lockstep_sensors(self) -> None:
-        """Subscribe (raw: only the header stamp is read) to every lockstep sensor topic the graph now offers."""
-        if not self.values["lockstep"]:
+    def _on_planner_status(self, message: DiagnosticArray) -> None:
+        if not message.status or self.outcome is not None:
             return
-        wanted = set(self.values["lockstep_sensor_topics"]) - set(self._sensor_subscriptions)
-        if not wanted:
-            return
-        for topic, types in self.get_topic_names_and_types():
-            if topic not in wanted:
-                continue
-            try:
-                message_type = message_class(types[0])
-            except (ImportError, AttributeError, LookupError) as error:
-                self.get_logger().warn(f"not waiting for {topic}: {error}")
-                self._sensor_subscriptions[topic] = None
-                continue
-            self._sensor_subscriptions[topic] = self.create_subscription(
-                message_type, topic, lambda data, t=topic: self._on_sensor_sample(t, data), RELIABLE, raw=True)
+        t_ns = stamp_ns(message.header.stamp)
+        self._note_planner_status(t_ns * 1e-9, message.status[0].message)
+        if self.pacer is not None and self.outcome is None:
+            self.pacer.planner_status(t_ns, input_stamps_ns(status_values(message)))
+            self._advance()
 
-    def _on_sensor_sample(self, topic: str, data: bytes) -> None:
-        try:
-            t_s = header_stamp_ns(data) * 1e-9
-        except ValueError as error:
-            self.get_logger().warn(f"{topic}: {error}", throttle_duration_sec=5.0)
+    def _note_planner_status(self, t_s: float, status: str) -> None:
+        """End the episode as ``goal_failed`` once the planner has said ``failed: ...`` for planner_failure_end_s."""
+        self._planner_status = status
+        if not status.startswith("failed"):
+            self._planner_failed_since_s = None
             return
-        self._sensor_stamps_s[topic] = max(self._sensor_stamps_s.get(topic, -math.inf), t_s)
-        self._sensors_not_waited_for.discard(topic)
-        self._resume_unless_holding()
+        if self._planner_failed_since_s is None:
+            self._planner_failed_since_s = t_s
+            self.get_logger().warn(f"the planner declared the goal failed at t={t_s:.2f} s: {status}")
+        if t_s - self._planner_failed_since_s >= self.values["planner_failure_end_s"] - 1e-9:
+            self._end_episode("goal_failed")
 
-    def lagging_sensors(self) -> list[str]:
-        """Lockstep sensor topics whose latest sample is older than ``lockstep_sensor_max_age_s`` at the clock
-        (a sample is then due: the age limit is at least every sensor's period)."""
-        max_age_s = self.values["lockstep_sensor_max_age_s"]
-        return [topic for topic, t_s in self._sensor_stamps_s.items()
-                if topic not in self._sensors_not_waited_for and self.t_s - t_s > max_age_s + 1e-9]
+    def _on_sensor_tick(self, message: DiagnosticArray) -> None:
+        tick = sensor_tick(message)
+        if tick is not None and self.pacer is not None:
+            self.pacer.sensor_tick(tick)
+            self._advance()
 
     # Stepping ---------------------------------------------------------------------------------------------
 
-    def _step_period_s(self) -> float:
-        """Wall seconds between steps: ``step_s / real_time_factor``; with factor 0, as fast as possible, except
-        that lockstep steps at real time until the planner's first step with all its inputs, so a planner or
-        sensor process that takes a few seconds to start (or to compile its kernels) finds the episode near its
-        beginning (the clock must move for the timers to fire)."""
-        rtf = self.values["real_time_factor"]
-        if rtf > 0:
-            return self.values["step_s"] / rtf
-        planner_started = self._planner_t_s > -math.inf
-        return self.values["step_s"] if self.values["lockstep"] and not planner_started else 0.0
-
-    def _on_planner_status(self, message: DiagnosticArray) -> None:
-        first = self._planner_t_s == -math.inf
-        if first and not planner_has_inputs(message):
-            return  # still waiting for its first scan, pose or odometry: the world keeps to real time
-        self._planner_t_s = max(self._planner_t_s, stamp_s(message.header.stamp))
-        if first and self._step_period_s() != self._timer.timer_period_ns * 1e-9:
-            running = not self._timer.is_canceled()
-            self.destroy_timer(self._timer)
-            self._timer = self.create_timer(self._step_period_s(), self._on_timer, clock=self._wall)
-            if not running:
-                self._timer.cancel()
-        self._resume_unless_holding()
-
-    def _resume_unless_holding(self) -> None:
-        if not self._must_hold():
-            self._resume()
-
-    def _must_hold(self) -> bool:
-        """Lockstep: the planner has not answered within the last control period, or a sensor lags."""
-        started = self._planner_t_s > -math.inf
-        return self.values["lockstep"] and started and (self._planner_behind() or bool(self.lagging_sensors()))
-
-    def _planner_behind(self) -> bool:
-        """Lockstep: the last planner step with a drive command made at or after it is a control period old.
-
-        The planner's timer runs in its own phase (it started whenever its process did), so the sim waits for
-        "a step within the last period", not for a step at a fixed tick. A step counts once both its status and
-        a command received at or after its sim time have arrived, in either order. Before the planner's first step the
-        world runs at real time (see :meth:`_step_period_s`).
-        """
-        answered_t_s = min(self._planner_t_s, self._command_t_s)
-        return self.t_s - answered_t_s >= self.values["control_period_s"] - 1e-9
+    def _wall_s(self) -> float:
+        return time.monotonic()
 
     def _on_timer(self) -> None:
         if self.outcome is not None:
             self._timer.cancel()
-        elif self._must_hold():
-            # Park the step timer until the command or sample arrives (or the wall timeout), instead of polling.
-            self._timer.cancel()
-            self._tick_wait_started = time.monotonic()
-        else:
+        elif self.pacer is None or self.pacer.step_due(self._wall_s()):
             self.step()
+        else:
+            self._timer.cancel()  # parked until the step is due (no polling)
 
-    def _resume(self) -> None:
-        if self._timer.is_canceled() and self.outcome is None:
-            self._tick_wait_started = None
+    def _advance(self) -> None:
+        """Lockstep: publish the clock once the sensors have sampled the step; resume stepping once due."""
+        pacer, wall_s = self.pacer, self._wall_s()
+        if pacer.clock_due(wall_s):
+            self.clock_pub.publish(ClockMsg(clock=stamp(self.t_s)))
+            pacer.clock_published(wall_s)
+        if pacer.step_due(wall_s) and self._timer.is_canceled() and self.outcome is None:
             self._timer.reset()
+        for note in pacer.notes:
+            self.get_logger().warn(note)
+        pacer.notes.clear()
 
-    def _on_lockstep_watchdog(self) -> None:
-        self._subscribe_lockstep_sensors()
-        waited = self._tick_wait_started
-        if waited is None:
+    def _graph_fqns(self) -> list[str]:
+        return [_fqn(name, namespace) for name, namespace in self.get_node_names_and_namespaces()]
+
+    def _on_watchdog(self) -> None:
+        pacer = self.pacer
+        if pacer is None or self.outcome is not None:
             return
-        # /clock subscribers are best effort (rclpy's TimeSource): repeat the tick in case it was lost.
-        self.clock_pub.publish(ClockMsg(clock=stamp(self.t_s)))
-        timeout_s = self.values["lockstep_timeout_s"]
-        if time.monotonic() - waited < timeout_s:
+        pacer.sensor_nodes(_fqn(info.node_name, info.node_namespace)
+                           for info in self.get_publishers_info_by_topic(TICKS_TOPIC))
+        if pacer.phase == "start":
+            self._hold_start()
             return
-        lagging = self.lagging_sensors()
-        if lagging:
-            self._sensors_not_waited_for.update(lagging)
-            self.get_logger().warn(f"no new sample on {', '.join(lagging)} at t={self.t_s:.2f} s within "
-                                   f"{timeout_s} s wall; not waiting for it until it publishes again")
-        if self._planner_behind():
-            self.get_logger().warn(f"no drive command for the tick at t={self.t_s:.2f} s within {timeout_s} s "
-                                   "wall; stepping on", throttle_duration_sec=5.0)
-        self._resume()
-        self.step()
+        if pacer.holding_clock:  # /clock subscribers are best effort (rclpy's TimeSource): repeat the tick
+            self.clock_pub.publish(ClockMsg(clock=stamp(self.t_s)))
+        self._advance()
+
+    def _hold_start(self) -> None:
+        """At t = 0 until the start nodes are up and matched: republish t = 0 (late joiners get it too)."""
+        self._publish_step(with_clock=True)
+        own = (self.clock_pub, self.truth_pub, self.odom_pub, self.goal_pub)
+        matched = all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in own)
+        visible = {topic: self.count_subscribers(topic) for topic in self.pacer.sample_topics()}
+        present = self._graph_fqns()
+        if self.pacer.start_due(present, matched, visible):
+            self.get_logger().info("every lockstep node is up: the episode starts")
+            self._advance()
+        else:
+            waiting = self.pacer.waiting_for(present) or ["publishers to match their subscribers"]
+            self.get_logger().info(f"waiting at t = 0 for {', '.join(waiting)}", throttle_duration_sec=5.0)
 
     def step(self) -> None:
         """Advance the world by one ``step_s``, publish, and check the episode's end."""
@@ -319,26 +325,34 @@ class SimWorldNode(Node):
         self._in_contact = clearance < 0.0
         if outcome is None and self.t_s >= self.scenario.timeout_s - 1e-9:
             outcome = "timeout"
-        self._publish_step()
+        topics = self._publish_step(with_clock=self.pacer is None or outcome is not None)
         if outcome is not None:
             self._end_episode(outcome)
+        elif self.pacer is not None:
+            self.pacer.world_published(int(round(self.t_s * 1e9)), topics, self._wall_s())
+            self._advance()
         if new_contact:  # after the episode event when the contact ends the episode: that event stays first
             self._publish_collision(clearance)
 
-    def _publish_step(self) -> None:
+    def _publish_step(self, with_clock: bool) -> list[str]:
+        """The world at the current step (the clock last, when ``with_clock``); the planner inputs published."""
         t_s, state = self.t_s, self.robot.state
-        self.clock_pub.publish(ClockMsg(clock=stamp(t_s)))
         self.truth_pub.publish(odometry_message(t_s, "map", state.pose, state.v_mps, state.omega_radps))
         self.odom_pub.publish(odometry_message(t_s, "odom", self.odometry.pose, self.odometry.v_mps,
                                                self.odometry.omega_radps))
+        topics = [self.odom_pub.topic_name]
         if self.steps % self._goal_every == 0:
             goal = PoseStamped()
             goal.header.stamp, goal.header.frame_id = stamp(t_s), "map"
             goal.pose.position.x, goal.pose.position.y = (float(c) for c in self.world.goal_position(t_s))
             goal.pose.orientation.w = 1.0
             self.goal_pub.publish(goal)
+            topics.append(self.goal_pub.topic_name)
         if self.world.moving_obstacles and self.steps % self._obstacles_every == 0:
             self.obstacles_pub.publish(self._moving_markers(t_s))
+        if with_clock:
+            self.clock_pub.publish(ClockMsg(clock=stamp(t_s)))
+        return topics
 
     # Markers and events -----------------------------------------------------------------------------------
 
@@ -400,27 +414,43 @@ class SimWorldNode(Node):
             values=[KeyValue(key=k, value=json.dumps(v)) for k, v in values.items()]))
         self.get_logger().warn(f"collision at t={self.t_s:.2f} s: {json.dumps(values)}")
 
-    def _end_episode(self, outcome: str) -> None:
+    def _summary(self, outcome: str) -> dict:
         final_pose = self.robot.state.pose
-        self.outcome = outcome
-        self.summary = {
+        summary = {
             "scenario": self.scenario.name, "outcome": outcome, "reached_goal": outcome == "goal_reached",
             "sim_time_s": round(self.t_s, 6), "path_length_m": round(self._path_length_m, 4),
             "min_clearance_m": round(self._min_clearance_m, 4), "collision_steps": self._collision_steps,
-            "final_pose": [round(float(v), 4) for v in final_pose]}
+            "final_pose": [round(float(v), 4) for v in final_pose], "planner_status": self._planner_status}
+        if self.pacer is not None:
+            summary["lockstep_misses"] = self.pacer.misses
+        return summary
+
+    def _write_summary(self) -> None:
+        if self.values["summary_path"]:
+            Path(self.values["summary_path"]).write_text(json.dumps(self.summary, indent=2))
+
+    def _end_episode(self, outcome: str) -> None:
+        self.outcome = outcome
+        self.summary = self._summary(outcome)
         status = DiagnosticStatus(name="sim_world/episode", message=outcome, hardware_id="sim_world",
                                   level=DiagnosticStatus.OK if outcome == "goal_reached" else DiagnosticStatus.ERROR,
                                   values=[KeyValue(key=k, value=json.dumps(v)) for k, v in self.summary.items()])
         self._publish_events(status)
         self.get_logger().info(f"episode ended: {json.dumps(self.summary)}")
-        if self.values["summary_path"]:
-            Path(self.values["summary_path"]).write_text(json.dumps(self.summary, indent=2))
+        self._write_summary()
         if self.values["shutdown_on_episode_end"]:
             # A moment of wall time first, so the episode event and the last messages reach their subscribers.
             self.create_timer(SHUTDOWN_GRACE_S, self.context.try_shutdown, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+    def destroy_node(self) -> None:
+        """Shut down before the episode ended (Ctrl-C, the launcher stopping the graph): an ``aborted`` summary."""
+        if self.outcome is None:
+            self.outcome, self.summary = "aborted", self._summary("aborted")
+            self._write_summary()
+        super().destroy_node()
 
-main = main_for(SimWorldNode)
+
+main = main_for(SimWorldNode, "sim_world", SIM_WORLD_PARAMETERS)
 
 if __name__ == "__main__":
     main()

@@ -1,8 +1,10 @@
 """``lidar_sim`` node: the simulated Delta-1A (paper Section 6.4) publishing ``/scan`` at ``rate_hz`` of sim time.
 
-Each tick of a sim-clock timer: robot pose at the tick (latest ``/sim/ground_truth`` extrapolated), world
-surfaces at the tick (``world.geometry_at(t)``), one :class:`~uwb_lidar_sim.lidar_model.LidarModel` scan,
-stamped with the tick's sim time, frame ``laser``.
+Driven by sim_world (:class:`~uwb_lidar_sim.sim_inputs.SensorDriver`): the world of ``/sim/scenario`` (or the
+``scenario`` parameter, which must then be the sim's), one scan on the ground truth of each sim step at which
+a sample is due (instants ``k / rate_hz`` from t = 0): world surfaces at the step (``world.geometry_at(t)``),
+one :class:`~uwb_lidar_sim.lidar_model.LidarModel` scan from the true pose, stamped with the step's sim time,
+frame ``laser``; every step is reported on ``/sim/sensor_ticks`` for sim_world's lockstep.
 """
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
 from uwb_lidar_sim.params import LIDAR_PARAMETERS, LIDAR_RULES
-from uwb_lidar_sim.sim_inputs import GroundTruthCache, load_scenario_parameter
+from uwb_lidar_sim.sim_inputs import SensorDriver
 
 SCAN_TOPIC = "/scan"
 
@@ -22,22 +24,17 @@ class LidarSimNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("lidar_sim", **node_kwargs)
         values = declare_and_validate(self, LIDAR_PARAMETERS, LIDAR_RULES)
-        self._world = load_scenario_parameter(values["scenario"]).world
         self._model = LidarModel(LidarConfig.from_params(values), seed=values["seed"])
         self._frame_id = values["frame_id"]
-        self._ground_truth = GroundTruthCache(self, values["max_ground_truth_age_s"])
         self._publisher = self.create_publisher(LaserScan, SCAN_TOPIC, 10)
-        self.create_timer(self._model.metadata.scan_time_s, self._on_tick)
+        self.driver = SensorDriver(self, values["scenario"], values["rate_hz"], self._sample, [self._publisher])
 
-    def _on_tick(self) -> None:
-        now = self.get_clock().now()
-        t_s = now.nanoseconds * 1e-9
-        pose = self._ground_truth.pose_at(t_s)
+    def _sample(self, world, t_s: float, stamp, pose) -> list[str]:
         if pose is None:
-            self.get_logger().warn("no recent /sim/ground_truth: no scan", throttle_duration_sec=5.0)
-            return
-        ranges = self._model.scan(self._world.geometry_at(t_s), pose)
-        self._publisher.publish(self._scan_message(now.to_msg(), ranges))
+            return []
+        ranges = self._model.scan(world.geometry_at(t_s), pose)
+        self._publisher.publish(self._scan_message(stamp, ranges))
+        return [SCAN_TOPIC]
 
     def _scan_message(self, stamp, ranges) -> LaserScan:
         meta = self._model.metadata
@@ -55,7 +52,7 @@ class LidarSimNode(Node):
         return message
 
 
-main = main_for(LidarSimNode)
+main = main_for(LidarSimNode, "lidar_sim", LIDAR_PARAMETERS)
 
 if __name__ == "__main__":
     main()

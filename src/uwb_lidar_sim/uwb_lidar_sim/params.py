@@ -14,14 +14,13 @@ import numpy as np
 from iapf_common.parameters import ParameterSpec
 from uwb_lidar_sim.uwb_model import anchor_layout_problem
 
-SCENARIO_DESCRIPTION = ("Scenario file: a path, or a name resolved as config/scenarios/<name>.yaml "
-                        "(sim_world.scenario.load_scenario).")
-GROUND_TRUTH_AGE_DESCRIPTION = ("Oldest /sim/ground_truth (sim time) still extrapolated to the sample time; "
-                                "older means no output.")
+SCENARIO_DESCRIPTION = ("Scenario: empty = the world sim_world runs (its /sim/scenario); else a path or a name "
+                        "under config/scenarios/, which must then be the scenario sim_world runs (checked).")
 
 LIDAR_PARAMETERS = [
-    ParameterSpec("scenario", "experiment_arena", SCENARIO_DESCRIPTION),
-    ParameterSpec("rate_hz", 6.0, "Scan rate in sim time (Delta-1A: about 6 Hz).", min_value=0.1, max_value=50.0),
+    ParameterSpec("scenario", "", SCENARIO_DESCRIPTION),
+    ParameterSpec("rate_hz", 6.0, "Scan rate in sim time (Delta-1A: about 6 Hz); at most one scan per sim step.",
+                  min_value=0.1, max_value=50.0),
     ParameterSpec("beam_count", 360, "Beams per 360 degree scan (360: one per degree).", min_value=4,
                   max_value=4096),
     ParameterSpec("range_min_m", 0.15, "Closest measurable range; closer returns are -inf (REP-117).",
@@ -33,7 +32,6 @@ LIDAR_PARAMETERS = [
     ParameterSpec("mount_x_m", 0.0, "Laser position along base_link x.", min_value=-5.0, max_value=5.0),
     ParameterSpec("mount_y_m", 0.0, "Laser position along base_link y.", min_value=-5.0, max_value=5.0),
     ParameterSpec("mount_yaw_rad", 0.0, "Laser yaw relative to base_link.", min_value=-math.pi, max_value=math.pi),
-    ParameterSpec("max_ground_truth_age_s", 0.5, GROUND_TRUTH_AGE_DESCRIPTION, min_value=0.0, max_value=10.0),
     ParameterSpec("frame_id", "laser", "frame_id of the published LaserScan."),
     ParameterSpec("seed", 0, "Seed of the range noise generator.", min_value=0),
 ]
@@ -51,8 +49,9 @@ def range_min_below_range_max(values: Mapping[str, Any]) -> Optional[str]:
 LIDAR_RULES = [range_min_below_range_max]
 
 UWB_PARAMETERS = [
-    ParameterSpec("scenario", "experiment_arena", SCENARIO_DESCRIPTION),
-    ParameterSpec("rate_hz", 10.0, "Ranging and fix rate in sim time.", min_value=0.1, max_value=100.0),
+    ParameterSpec("scenario", "", SCENARIO_DESCRIPTION),
+    ParameterSpec("rate_hz", 10.0, "Ranging and fix rate in sim time; at most one round per sim step.", min_value=0.1,
+                  max_value=100.0),
     ParameterSpec("anchor_names", ["A", "B", "C"], "Anchor names (frame uwb_anchor_<name>)."),
     ParameterSpec("anchor_x_m", [0.0, 15.5, 0.0], "Anchor x in map, one per name (A origin, B on the x axis)."),
     ParameterSpec("anchor_y_m", [0.0, 0.0, 25.0], "Anchor y in map, one per name (C on the y axis)."),
@@ -73,7 +72,6 @@ UWB_PARAMETERS = [
                   "sight starts (the carrier's own body is no obstruction).", min_value=0.0, max_value=1.0),
     ParameterSpec("pedestrian_name", "", "Moving obstacle carrying Tag1; empty: the first named 'pedestrian...', "
                   "else the first moving obstacle."),
-    ParameterSpec("max_ground_truth_age_s", 0.5, GROUND_TRUTH_AGE_DESCRIPTION, min_value=0.0, max_value=10.0),
     ParameterSpec("frame_id", "map", "frame_id of the published poses."),
     ParameterSpec("seed", 0, "Seed of the ranging generators (tag k uses [seed, k]).", min_value=0),
 ]

@@ -1,10 +1,13 @@
 """``uwb_sim`` node: UWB ranging and fixes of Tag0 (robot) and Tag1 (pedestrian), paper Sections 6.1-6.3.
 
-Each tick of a sim-clock timer at ``rate_hz``, for each tag: ranges to every anchor from the tag's true
-position at the tick (robot: latest ``/sim/ground_truth`` extrapolated; pedestrian: its scripted motion) and
-the world at the tick, published as one ``sensor_msgs/Range`` per anchor on ``/uwb/tag<k>/ranges``
-(frame ``uwb_anchor_<name>``), then the multilateration fix as ``geometry_msgs/PoseWithCovarianceStamped`` on
-``/uwb/tag<k>/pose`` (frame ``map``). A tag without a fix (fewer than 3 valid ranges) gets ranges but no pose.
+Driven by sim_world (:class:`~uwb_lidar_sim.sim_inputs.SensorDriver`): the world of ``/sim/scenario`` (or the
+``scenario`` parameter, which must then be the sim's); on the ground truth of each sim step at which a round
+is due (instants ``k / rate_hz`` from t = 0), for each tag: ranges to every anchor from the tag's true
+position (robot: the ground truth; pedestrian: its scripted motion) and the world at the step, published as
+one ``sensor_msgs/Range`` per anchor on ``/uwb/tag<k>/ranges`` (frame ``uwb_anchor_<name>``), then the
+multilateration fix as ``geometry_msgs/PoseWithCovarianceStamped`` on ``/uwb/tag<k>/pose`` (frame ``map``).
+A tag without a fix (fewer than 3 valid ranges) gets ranges but no pose. Every step is reported on
+``/sim/sensor_ticks`` for sim_world's lockstep.
 """
 from __future__ import annotations
 
@@ -20,7 +23,7 @@ from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_common.parameters import ParameterError
 from uwb_lidar_sim.params import UWB_PARAMETERS, UWB_RULES, anchors_xy
-from uwb_lidar_sim.sim_inputs import GroundTruthCache, load_scenario_parameter
+from uwb_lidar_sim.sim_inputs import SensorDriver
 from uwb_lidar_sim.uwb_model import PositionFix, UwbConfig, UwbRangingModel, solve_position
 from uwb_lidar_sim.world_inputs import pedestrian_index
 
@@ -46,14 +49,8 @@ class UwbSimNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("uwb_sim", **node_kwargs)
         values = declare_and_validate(self, UWB_PARAMETERS, UWB_RULES)
-        self._world = load_scenario_parameter(values["scenario"]).world
-        try:
-            self._pedestrian = pedestrian_index([o.name for o in self._world.moving_obstacles],
-                                                values["pedestrian_name"])
-        except ValueError as error:
-            raise ParameterError(f"invalid parameters:\n  pedestrian_name: {error}") from error
-        if self._pedestrian is None:
-            self.get_logger().info("scenario has no moving obstacle: no Tag1")
+        self._pedestrian_name = values["pedestrian_name"]
+        self._pedestrian: Optional[int] = None
         self._anchor_names = list(values["anchor_names"])
         self._anchors_xy = anchors_xy(values)
         config = UwbConfig.from_params(values)
@@ -61,41 +58,40 @@ class UwbSimNode(Node):
         self._tags = [UwbRangingModel(self._anchors_xy, config, seed=[values["seed"], tag]) for tag in (0, 1)]
         self._pedestrian_clearance_m = values["pedestrian_clearance_m"]
         self._frame_id = values["frame_id"]
-        self._ground_truth = GroundTruthCache(self, values["max_ground_truth_age_s"])
         self._range_publishers = [self.create_publisher(Range, f"/uwb/tag{tag}/ranges", 10) for tag in (0, 1)]
         self._pose_publishers = [self.create_publisher(PoseWithCovarianceStamped, f"/uwb/tag{tag}/pose", 10)
                                  for tag in (0, 1)]
-        self.create_timer(1.0 / values["rate_hz"], self._on_tick)
+        self.driver = SensorDriver(self, values["scenario"], values["rate_hz"], self._sample,
+                                   self._range_publishers + self._pose_publishers, self._find_pedestrian)
 
-    def _on_tick(self) -> None:
-        now = self.get_clock().now()
-        t_s = now.nanoseconds * 1e-9
-        geometry = self._world.geometry_at(t_s)
-        robot_pose = self._ground_truth.pose_at(t_s)
-        if robot_pose is None:
-            self.get_logger().warn("no recent /sim/ground_truth: no Tag0", throttle_duration_sec=5.0)
-        else:
-            self._publish_tag(0, robot_pose[:2], 0.0, geometry, now.to_msg())
-        pedestrian = self._pedestrian_at(t_s)
-        if pedestrian is not None:
-            self._publish_tag(1, pedestrian[0], pedestrian[1], geometry, now.to_msg())
-
-    def _pedestrian_at(self, t_s: float) -> Optional[tuple[np.ndarray, float]]:
+    def _find_pedestrian(self, world) -> None:
+        try:
+            self._pedestrian = pedestrian_index([o.name for o in world.moving_obstacles], self._pedestrian_name)
+        except ValueError as error:
+            raise ParameterError(f"invalid parameters:\n  pedestrian_name: {error}") from error
         if self._pedestrian is None:
-            return None
-        obstacle = self._world.moving_obstacles[self._pedestrian]
-        return obstacle.motion.position(t_s), obstacle.radius_m + self._pedestrian_clearance_m
+            self.get_logger().info("scenario has no moving obstacle: no Tag1")
 
-    def _publish_tag(self, tag: int, tag_xy: np.ndarray, clearance_m: float, geometry, stamp) -> None:
+    def _sample(self, world, t_s: float, stamp, robot_pose) -> list[str]:
+        geometry = world.geometry_at(t_s)
+        published = [] if robot_pose is None else self._publish_tag(0, robot_pose[:2], 0.0, geometry, stamp)
+        if self._pedestrian is not None:
+            obstacle = world.moving_obstacles[self._pedestrian]
+            published += self._publish_tag(1, obstacle.motion.position(t_s),
+                                           obstacle.radius_m + self._pedestrian_clearance_m, geometry, stamp)
+        return published
+
+    def _publish_tag(self, tag: int, tag_xy: np.ndarray, clearance_m: float, geometry, stamp) -> list[str]:
         measurement = self._tags[tag].measure(tag_xy, geometry, tag_clearance_m=clearance_m)
         for name, range_m in zip(self._anchor_names, measurement.ranges_m):
             self._range_publishers[tag].publish(self._range_message(name, float(range_m), stamp))
         fix = solve_position(self._anchors_xy, measurement.ranges_m, self._config.range_noise_std_m,
                              self._config.outlier_threshold_sigma)
-        if fix.ok:
-            self._pose_publishers[tag].publish(pose_message(fix, stamp, self._frame_id))
-        else:
+        if not fix.ok:
             self.get_logger().warn(f"tag{tag}: no fix ({fix.status})", throttle_duration_sec=5.0)
+            return [self._range_publishers[tag].topic_name]
+        self._pose_publishers[tag].publish(pose_message(fix, stamp, self._frame_id))
+        return [self._range_publishers[tag].topic_name, self._pose_publishers[tag].topic_name]
 
     def _range_message(self, anchor_name: str, range_m: float, stamp) -> Range:
         message = Range()
@@ -108,7 +104,7 @@ class UwbSimNode(Node):
         return message
 
 
-main = main_for(UwbSimNode)
+main = main_for(UwbSimNode, "uwb_sim", UWB_PARAMETERS)
 
 if __name__ == "__main__":
     main()
