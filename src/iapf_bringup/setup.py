@@ -26,5 +26,6 @@ setup(
         'rerun_bridge = iapf_bringup.rerun_bridge:main',
         'bag_to_rrd = iapf_bringup.bag_to_rrd:main',
         'bag_recover = iapf_bringup.bag_reader:main',
+        'bag_replan = iapf_bringup.bag_replan:main',
     ]},
 )

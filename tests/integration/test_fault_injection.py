@@ -177,8 +177,9 @@ def test_a_goal_inside_an_obstacle_fails_and_the_robot_stops_without_collision(t
     recorder = Recorder()
     run = run_in_process(write_scenario(tmp_path, goal_xy=(7.0, 2.0), obstacles=(block,), timeout_s=25.0),
                          drive="cmd_vel", planner_overrides=SPEED, observe=recorder, wall_timeout_s=60)
-    summary = run.summary
-    assert summary is not None and summary["outcome"] == "timeout", summary
+    summary = run.summary  # the planner's failure ends the episode (planner_failure_end_s 1 s), not the timeout
+    assert summary is not None and summary["outcome"] == "goal_failed", summary
+    assert summary["planner_status"].startswith("failed: goal inside an obstacle"), summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     failed = [s for s in recorder.steps if s[2].startswith("failed: goal inside an obstacle")]
     assert failed and recorder.steps[-1][2].startswith("failed: goal inside an obstacle")
@@ -194,7 +195,7 @@ def test_a_walled_off_goal_goes_stuck_then_bounded_recoveries_then_fails_with_ze
     (9, 2) in a box of its own: unreachable, yet 1 m from any surface (not inside an obstacle). With a 4 s
     movement allowance and 2 recoveries: "stuck" once the robot has not moved 0.5 m for 4 s, a back-off
     (-backoff_speed_mps) per recovery, the count never above 2, then "failed: no progress" and a zero twist
-    on /cmd_vel to the end of the episode (a timeout: sim_world does not know the planner gave up), at rest,
+    on /cmd_vel until sim_world ends the episode as goal_failed (planner_failure_end_s, 12 s here), at rest,
     without a collision."""
     corridor = {"type": "wall", "points": [[0.0, 0.8], [8.0, 0.8], [8.0, 3.2], [0.0, 3.2], [0.0, 0.8]]}
     goal_box = {"type": "wall", "points": [[8.0, 0.8], [10.0, 0.8], [10.0, 3.2], [8.0, 3.2]]}
@@ -208,9 +209,11 @@ def test_a_walled_off_goal_goes_stuck_then_bounded_recoveries_then_fails_with_ze
 
     run = run_in_process(write_scenario(tmp_path, obstacles=(corridor, goal_box), timeout_s=60.0), drive="cmd_vel",
                          planner_overrides={**SPEED, **progress}, observe=recorder,
+                         sim_overrides={"planner_failure_end_s": 12.0},
                          tamper={"sim_world": {"/cmd_vel": record_command}}, wall_timeout_s=60)
     summary = run.summary
-    assert summary is not None and summary["outcome"] == "timeout", summary
+    assert summary is not None and summary["outcome"] == "goal_failed", summary
+    assert summary["planner_status"] == "failed: no progress of 0.5 m in 4.0 s after 2 recoveries", summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     assert summary["final_pose"][0] < 8.0 - 0.5, summary
     statuses = [s[2] for s in recorder.steps]
@@ -240,14 +243,15 @@ def test_a_goal_walled_in_in_open_space_fails_as_unreachable_though_the_robot_ke
     """A closed box around the goal (9, 2), 1 m from it, with open space all round: the potential field drives
     the robot around the box, so it keeps moving and the movement check never fires; the approach check fails
     the goal as unreachable once the robot has come no closer for approach_time_allowance_s (20 s here), and
-    the robot then stands, without a collision."""
+    the robot then stands, without a collision, until the failure ends the episode (goal_failed)."""
     box = {"type": "wall", "points": [[8.0, 1.0], [10.0, 1.0], [10.0, 3.0], [8.0, 3.0], [8.0, 1.0]]}
     approach = {"approach_time_allowance_s": 20.0}
     recorder = Recorder()
     run = run_in_process(write_scenario(tmp_path, obstacles=(box,), timeout_s=90.0), drive="cmd_vel",
-                         planner_overrides={**SPEED, **approach}, observe=recorder, wall_timeout_s=90)
+                         planner_overrides={**SPEED, **approach}, sim_overrides={"planner_failure_end_s": 3.0},
+                         observe=recorder, wall_timeout_s=90)
     summary = run.summary
-    assert summary is not None and summary["outcome"] == "timeout", summary
+    assert summary is not None and summary["outcome"] == "goal_failed", summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     failed = [s for s in recorder.steps if s[2].startswith("failed: goal unreachable")]
     assert failed and recorder.steps[-1] == failed[-1], [s[2] for s in recorder.steps[-3:]]

@@ -28,9 +28,11 @@ def test_iapf_reaches_the_goal_through_the_graph(scenario):
 
 
 def test_classic_apf_is_trapped_in_the_u_through_the_graph():
+    """The planner's progress checker gives up in the trap: the episode ends with its failure, not the timeout."""
     run = run_in_process("u_trap_5_3", algorithm="apf", drive="cmd_vel", wall_timeout_s=240)
-    assert run.summary is not None and run.summary["outcome"] == "timeout", run.summary
-    assert run.summary["collision_steps"] == 0
+    assert run.summary is not None and run.summary["outcome"] == "goal_failed", run.summary
+    assert run.summary["planner_status"].startswith("failed: "), run.summary
+    assert run.summary["sim_time_s"] < 200.0 and run.summary["collision_steps"] == 0
 
 
 def test_guidance_seeded_from_the_map_topic_goes_round_the_trap_through_the_graph():

@@ -1,5 +1,6 @@
 """Faults of the process graph: a node SIGKILLed mid-run stops the robot through the watchdogs, its restart
-(same command line) resumes the run to the goal; a recorder that cannot write does not stop the run.
+(same command line) resumes the run to the goal; a recorder that cannot create its bag refuses to start, one
+that runs out of disk space does not stop the run but exits with code 1.
 
 The robot is watched from this process by :class:`~iapf_bringup.graph_probe.GroundTruthProbe` on the run's
 ROS domain (``/sim/ground_truth``, ``/sim/events``).
@@ -38,6 +39,12 @@ STOPPED_MPS = 1e-3
 STOP_WITHIN_SIM_S = 1.5
 
 
+def straight_run_file(tmp_path) -> str:
+    scenario = tmp_path / "straight_run.yaml"
+    scenario.write_text(STRAIGHT_RUN)
+    return str(scenario)
+
+
 @pytest.fixture
 def graph_domain():
     claim = DomainClaim()
@@ -51,11 +58,9 @@ def first_stop_after(samples, t_s):
 
 @pytest.mark.parametrize("killed", ["iapf_planner", "lidar_sim"])
 def test_a_killed_node_stops_the_robot_and_its_restart_resumes_the_run(tmp_path, graph_domain, killed):
-    scenario = tmp_path / "straight_run.yaml"
-    scenario.write_text(STRAIGHT_RUN)
     summary_path = tmp_path / "summary.json"
     nodes = {node.name: node for node in episode_graph(
-        str(scenario), summary_path, sim_overrides={"lockstep_timeout_s": LOCKSTEP_TIMEOUT_S,
+        straight_run_file(tmp_path), summary_path, sim_overrides={"lockstep_timeout_s": LOCKSTEP_TIMEOUT_S,
                                                     "real_time_factor": 2.0})}  # slow enough to kill mid-run
     env = isolated_environment(graph_domain)
     log = io.StringIO()
@@ -105,24 +110,33 @@ def private_full_disk_prefix(mount_point) -> list[str]:
     return ["unshare", "--mount", "--propagation", "private", "sh", "-c", script, str(mount_point)]
 
 
-@pytest.mark.parametrize("fault", ["uncreatable_dir", "full_disk"])
-def test_a_recorder_that_cannot_write_reports_it_and_the_run_still_reaches_the_goal(tmp_path, graph_domain, fault):
-    scenario = tmp_path / "straight_run.yaml"
-    scenario.write_text(STRAIGHT_RUN)
-    summary_path = tmp_path / "summary.json"
+def test_a_recorder_that_cannot_create_its_bag_refuses_to_start(tmp_path, graph_domain):
+    """As ``ros2 bag record`` refuses an unusable output: one line and exit code 2, before the episode (the
+    launcher checks the directory itself before it starts anything: tests/integration/test_launch_errors.py)."""
     blocker = tmp_path / "a_file"
     blocker.write_text("not a directory\n")
+    recorder = next(node for node in episode_graph(
+        straight_run_file(tmp_path), tmp_path / "summary.json", record_dir=str(blocker / "bags"), bag_name="run")
+        if node.name == "bag_recorder")
+    log = io.StringIO()
+    process = start_node(recorder, isolated_environment(graph_domain), log)
+    assert process.wait(60) == 2
+    lines = [line for line in log.getvalue().splitlines() if line.startswith("[bag_recorder]")]
+    assert any("refusing to start: output_dir, bag_name: cannot record to" in line for line in lines), lines
+
+
+def test_a_full_disk_loses_messages_the_run_still_reaches_the_goal_and_the_recorder_exits_1(tmp_path,
+                                                                                          graph_domain):
+    summary_path = tmp_path / "summary.json"
     full_disk = tmp_path / "full_disk"
     full_disk.mkdir()
-    record_dir = blocker / "bags" if fault == "uncreatable_dir" else full_disk
-    nodes = episode_graph(str(scenario), summary_path, record_dir=str(record_dir), bag_name="run",
+    nodes = episode_graph(straight_run_file(tmp_path), summary_path, record_dir=str(full_disk), bag_name="run",
                           sim_overrides={"real_time_factor": 2.0})  # the recorder must see the topics mid-run
     env = isolated_environment(graph_domain)
     log = io.StringIO()
     processes = start([node for node in nodes if node.name != "bag_recorder"], env, log)
     recorder = next(node for node in nodes if node.name == "bag_recorder")
-    prefix = private_full_disk_prefix(full_disk) if fault == "full_disk" else ()
-    processes["bag_recorder"] = start_node(recorder, env, log, prefix)
+    processes["bag_recorder"] = start_node(recorder, env, log, private_full_disk_prefix(full_disk))
     try:
         assert processes["sim_world"].wait(120) == 0, log.getvalue()[-4000:]
         assert processes["bag_recorder"].poll() is None, "the recorder died: " + log.getvalue()[-4000:]
@@ -133,7 +147,8 @@ def test_a_recorder_that_cannot_write_reports_it_and_the_run_still_reaches_the_g
     assert summary["outcome"] == "goal_reached", output[-4000:]
     assert summary["collision_steps"] == 0, summary
     recorder_lines = [line for line in output.splitlines() if line.startswith("[bag_recorder]")]
-    expected = "recording nothing" if fault == "uncreatable_dir" else "No space left on device"
-    assert any("ERROR" in line and expected in line for line in recorder_lines), "\n".join(recorder_lines[-30:])
-    assert processes["bag_recorder"].returncode == 0, "\n".join(recorder_lines[-30:])
+    assert any("ERROR" in line and "No space left on device" in line for line in recorder_lines), \
+        "\n".join(recorder_lines[-30:])
+    assert any("LOST (not written)" in line for line in recorder_lines), "\n".join(recorder_lines[-30:])
+    assert processes["bag_recorder"].returncode == 1, "\n".join(recorder_lines[-30:])
     assert not any(full_disk.iterdir()), "the full disk was mounted on the host"

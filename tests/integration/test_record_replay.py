@@ -1,13 +1,16 @@
-"""Record the real graph, replay the bag's sensor topics into a fresh live planner, get the same commands.
+"""Record the real graph, then re-run its planner on the recorded inputs: deterministically offline
+(``bag_replan``) and live (the bag's sensor topics played into a fresh planner node in the run's lockstep).
 
 One short run (6 m past a column, a pedestrian carrying UWB Tag1 off the path) through the real nodes with
-the recorder; the bag is checked with an independent reader (``mcap_ros2``), its sensor topics and its
-recorded ``/clock`` are replayed with :class:`~iapf_bringup.player.BagPlayer` into a new ``PlannerNode`` built
-with the run's ``--ros-args``, and the replayed ``/cmd_vel`` is compared with the recorded one at equal sim
-times. A planner with another speed parameter must not reproduce them. The bag also converts to a ``.rrd``
-holding the planner's entities on the sim-time timeline.
+the recorder; the bag is checked with an independent reader (``mcap_ros2``). The offline re-run feeds the
+recorded inputs in stamp order through the planner's own queue and pipeline at the recorded steps: every
+command comes out bit for bit as recorded, and the re-run is bit-identical to itself; a planner with another
+speed does not repeat them and the summary says it is not the inputs; an input missing from the bag is named.
+The live replay publishes, for each recorded planner step, the inputs stamped up to it and then ``/clock``,
+and waits for the live planner's status (``bag_play --lockstep /iapf/status``): no wall-time luck, so the
+live planner repeats every recorded command exactly, on a busy machine too. The bag also converts to a
+``.rrd`` holding the planner's entities on the sim-time timeline.
 """
-import itertools
 import threading
 import time
 from collections import defaultdict
@@ -21,6 +24,7 @@ from mcap_ros2.reader import read_ros2_messages
 from rclpy.node import Node
 from rerun.chunk import RrdReader
 
+from iapf_bringup.bag_replan import planner_values, read_recording, replan, summary
 from iapf_bringup.bag_to_rrd import convert
 from iapf_bringup.graph import NodeLaunch
 from iapf_bringup.inprocess import run_in_process
@@ -53,18 +57,8 @@ STEP_S = 0.05  # config/sim_world.yaml step_s: the recorder's clock moves in the
 GRAPH_TOPICS = ["/clock", "/scan", "/odom", "/uwb/tag0/pose", "/uwb/tag1/pose", "/goal_pose", "/cmd_vel",
                 "/joint_commands", "/sim/ground_truth"]
 REPLAYED_TOPICS = ["/clock", "/scan", "/odom", "/uwb/tag0/pose", "/uwb/tag1/pose", "/goal_pose"]
+INPUT_TOPICS = REPLAYED_TOPICS[1:]
 REPLAY_RATE = 3.0
-# The bag's file order within one sim step is the recorder's receipt order, which need not be the order the
-# recording planner received its inputs in (e.g. whether a step saw the scan of its own tick). When the two
-# agree, 96-97 % of the replayed commands equal the recorded ones to 1e-3; when they do not, single steps
-# differ by up to ~0.2 rad/s near the obstacle, so the comparison is on window means. With scans placed at the
-# odometry pose of their own stamp (NavigationPipeline), 89-100 % of the windows agreed over 10 runs when the
-# recording ran on the SingleThreadedExecutor (fixed callback order), 72-86 % on the EventsExecutor; a planner
-# with another speed agrees in < 30 %.
-WINDOW_S = 0.5
-V_TOLERANCE_MPS = 0.02
-OMEGA_TOLERANCE_RADPS = 0.1
-AGREEING_FRACTION = 0.85
 
 
 @pytest.fixture(scope="module")
@@ -73,9 +67,10 @@ def recording(tmp_path_factory):
     folder = tmp_path_factory.mktemp("record_replay")
     scenario = folder / "record_replay_short.yaml"
     scenario.write_text(SCENARIO)
-    run = run_in_process(str(scenario), executor="single", record_dir=str(folder / "bags"), bag_name="run",
-                         planner_overrides={"robot_speed_mps": SPEED_MPS}, wall_timeout_s=60.0)
+    run = run_in_process(str(scenario), record_dir=str(folder / "bags"), bag_name="run",
+                         planner_overrides={"robot_speed_mps": SPEED_MPS}, wall_timeout_s=120.0)
     assert run.summary is not None and run.summary["outcome"] == "goal_reached", run.summary
+    assert run.summary["lockstep_misses"] == 0, run.summary
     return folder / "bags" / "run", run
 
 
@@ -92,10 +87,6 @@ def stamp_ns(stamp) -> int:
 
 def mode_of(status_array) -> str:
     return next(pair.value for pair in status_array.status[0].values if pair.key == "mode")
-
-
-def mode_changes(modes):
-    return [mode for mode, _ in itertools.groupby(modes)]
 
 
 def test_bag_holds_the_graph_topics_logged_at_sim_time(recording):
@@ -127,8 +118,45 @@ def recorded_commands(bag_dir: Path):
     return commands, modes
 
 
-def replay_into_planner(ros_context, executor, bag_dir: Path, planner_overrides: dict, loop_until=None):
-    """Replay the sensor topics and /clock into a new live planner (with ``--loop`` until
+def test_the_offline_re_run_repeats_every_recorded_command_bit_for_bit_and_itself(recording):
+    bag_dir, _ = recording
+    values = planner_values(read_recording(bag_dir), overrides={"robot_speed_mps": SPEED_MPS})
+    first, second = (replan(read_recording(bag_dir), values) for _ in range(2))
+    assert len(first.times_s) > 100 and first.identical.all(), summary(first)
+    assert first.cmd_vel_matches  # what the statuses name is what went out on /cmd_vel
+    assert np.array_equal(first.replanned, second.replanned) and np.array_equal(first.times_s, second.times_s)
+    assert not any(first.stale_topics)
+    assert "0 differ" in summary(first)
+
+
+def test_a_re_run_with_another_speed_differs_and_the_summary_says_it_is_not_the_inputs(recording):
+    bag_dir, _ = recording
+    recorded = read_recording(bag_dir)
+    result = replan(recorded, planner_values(recorded, overrides={"robot_speed_mps": 0.3}))
+    assert result.identical.mean() < 0.3
+    text = summary(result)
+    assert "the parameters or the code are not the recording's" in text and "stepped on another" not in text
+
+
+def test_an_input_the_bag_lacks_is_named_with_where_the_re_run_first_differs(recording):
+    """A scan removed from the recording (as a recorder that lost it would leave it): the recorded planner's
+    status says which scan it stepped on, the re-run had an older one; the summary names /scan and the step."""
+    bag_dir, _ = recording
+    recorded = read_recording(bag_dir)
+    scans = [r for r in recorded.readings if r.kind == "scan"]
+    lost = scans[len(scans) // 2]
+    recorded.readings.remove(lost)
+    result = replan(recorded, planner_values(recorded, overrides={"robot_speed_mps": SPEED_MPS}))
+    stale = [(t, topics["/scan"]) for t, topics in zip(result.times_s, result.stale_topics) if "/scan" in topics]
+    assert stale and stale[0][0] == pytest.approx(lost.t_s) and stale[0][1][0] == lost.t_ns
+    assert not result.identical.all() and result.identical[:np.flatnonzero(result.times_s >= lost.t_s)[0]].all()
+    assert f"/scan: at {len(stale)} steps the recorded planner stepped on another sample" in summary(result)
+
+
+def replay_into_planner(ros_context, executor, bag_dir: Path, planner_overrides: dict, lockstep: bool = True,
+                        loop_until=None):
+    """Replay the bag's inputs into a new live planner: in the run's lockstep (``bag_play --lockstep
+    /iapf/status``), or as ``ros2 bag play`` would with the recorded /clock (``--loop`` until
     ``loop_until(planner)`` holds, when given); its [(t_ns, v, omega)], modes and statuses.
 
     The planner publishes /cmd_vel then /iapf/status (stamped with the step's sim time) at each step, so the
@@ -142,24 +170,25 @@ def replay_into_planner(ros_context, executor, bag_dir: Path, planner_overrides:
     listener.create_subscription(Twist, "/cmd_vel", twists.append, 1000)
     listener.create_subscription(DiagnosticArray, "/iapf/status", statuses.append, 1000)
     player_node = Node("bag_player", context=ros_context)
-    player = BagPlayer(player_node, str(bag_dir), PlaybackOptions(rate=REPLAY_RATE, topics=REPLAYED_TOPICS,
-                                                                  loop=loop_until is not None))
-    executor.add_node(planner)
-    executor.add_node(listener)
+    options = (PlaybackOptions(topics=INPUT_TOPICS, lockstep_topic="/iapf/status") if lockstep else
+               PlaybackOptions(rate=REPLAY_RATE, topics=REPLAYED_TOPICS, loop=loop_until is not None))
+    player = BagPlayer(player_node, str(bag_dir), options)
+    for node in (planner, listener, player_node):
+        executor.add_node(node)
     stop = threading.Event()
     spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.01)
                                                for _ in iter(stop.is_set, True)])
     spinner.start()
     try:
-        deadline = time.monotonic() + 10.0
-        while any(player_node.count_subscribers(topic) == 0 for topic in REPLAYED_TOPICS[1:]):
+        deadline = time.monotonic() + 20.0
+        while any(player_node.count_subscribers(topic) == 0 for topic in INPUT_TOPICS + ["/clock"]):
             assert time.monotonic() < deadline, "the planner did not subscribe"
             time.sleep(0.02)
         report = player.play(should_stop=lambda: loop_until is not None and loop_until(planner))
-        deadline = time.monotonic() + 5.0
-        while (len(twists) != len(statuses) or not twists) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.3)
+        answered = report.clock_ticks if lockstep else 1  # in the lockstep the planner answered every tick
+        deadline = time.monotonic() + 20.0
+        while (len(twists) != len(statuses) or len(statuses) < answered) and time.monotonic() < deadline:
+            time.sleep(0.02)
     finally:
         stop.set()
         spinner.join()
@@ -172,42 +201,23 @@ def replay_into_planner(ros_context, executor, bag_dir: Path, planner_overrides:
     return commands, [mode_of(status) for status in statuses], statuses
 
 
-def window_agreement(recorded, replayed) -> float:
-    """Fraction of WINDOW_S sim-time windows in which the recorded and replayed mean v and mean omega agree
-    within the tolerances (means, so the order jitter of single steps averages out; a systematic change does
-    not)."""
-    recorded, replayed = np.asarray(recorded, dtype=float), np.asarray(replayed, dtype=float)
-    window_ns = WINDOW_S * 1e9
-    recorded_window, replayed_window = recorded[:, 0] // window_ns, replayed[:, 0] // window_ns
-    agreeing = []
-    for window in np.unique(recorded_window):
-        ours, theirs = recorded[recorded_window == window], replayed[replayed_window == window]
-        if len(theirs) == 0:
-            agreeing.append(False)
-            continue
-        dv, domega = np.abs(ours[:, 1:].mean(axis=0) - theirs[:, 1:].mean(axis=0))
-        agreeing.append(dv <= V_TOLERANCE_MPS and domega <= OMEGA_TOLERANCE_RADPS)
-    return float(np.mean(agreeing))
-
-
 def test_replayed_sensor_data_makes_a_live_planner_repeat_the_recorded_commands(recording, ros_context, executor):
+    """In the run's lockstep the live planner gets, at each recorded step, exactly the inputs of that step,
+    whatever the load: every command comes out as recorded (bit for bit), with the same modes."""
     bag_dir, _ = recording
     recorded, recorded_modes = recorded_commands(bag_dir)
     replayed, replayed_modes, _ = replay_into_planner(ros_context, executor, bag_dir, {})
     assert len(recorded) > 100
-    assert len(replayed) == pytest.approx(len(recorded), rel=0.02)
-    agreement = window_agreement(recorded, replayed)
-    print(f"replayed vs recorded commands: {agreement:.1%} of {WINDOW_S} s windows agree")
-    assert agreement >= AGREEING_FRACTION
-    assert mode_changes(replayed_modes) == mode_changes(recorded_modes)
-    assert "goal" in recorded_modes
+    assert [command[1:] for command in replayed] == [command[1:] for command in recorded]
+    assert replayed_modes == recorded_modes and "goal" in recorded_modes
 
 
 def test_replay_into_a_planner_with_another_speed_does_not_match(recording, ros_context, executor):
     bag_dir, _ = recording
     recorded, _ = recorded_commands(bag_dir)
     replayed, _, _ = replay_into_planner(ros_context, executor, bag_dir, {"robot_speed_mps": 0.3})
-    assert window_agreement(recorded, replayed) < 0.3
+    assert len(replayed) == len(recorded)
+    assert np.mean([a[1:] == b[1:] for a, b in zip(replayed, recorded)]) < 0.3
 
 
 def test_a_looped_replay_turns_the_clock_back_and_the_planner_holds_then_drives_again(recording, ros_context,
@@ -219,7 +229,8 @@ def test_a_looped_replay_turns_the_clock_back_and_the_planner_holds_then_drives_
     def second_pass_under_way(planner):
         return planner.pipeline.clock_jumps >= 1 and planner.last_step_t_s > 5.0
 
-    commands, _, statuses = replay_into_planner(ros_context, executor, bag_dir, {}, second_pass_under_way)
+    commands, _, statuses = replay_into_planner(ros_context, executor, bag_dir, {}, lockstep=False,
+                                                loop_until=second_pass_under_way)
     stamps_s = np.array([stamp_ns(status.header.stamp) for status in statuses]) * 1e-9
     jump = int(np.flatnonzero(np.diff(stamps_s) < 0)[0]) + 1
     values = {kv.key: kv.value for kv in statuses[jump].status[0].values}

@@ -1,8 +1,8 @@
 """ROS node ``hybrid_leg_kinematics``: /cmd_vel -> /joint_commands of the wheel-foot robot (thin wrapper).
 
 Subscribes ``/cmd_vel`` (geometry_msgs/Twist). On each new command, and on a control-rate timer (node
-clock, sim time) whenever wheel mode has had no command for more than a control period or in foot mode (the
-gait moves on its own), publishes
+clock, sim time) whenever wheel mode has had no command for ``cmd_vel_timeout_s`` (the stop) or in foot mode
+(the gait moves on its own), publishes
 ``/joint_commands`` (sensor_msgs/JointState, names and units in the package README), ``/legs/poses``
 (geometry_msgs/PoseArray: hip platform, foot arch, wheel arch), ``/legs/markers`` (visualization_msgs/MarkerArray)
 and ``/legs/body_twist`` (geometry_msgs/TwistStamped: the body twist the commanded joints produce). Mode by the
@@ -70,7 +70,6 @@ class KinematicsNode(Node):
         self.create_service(SetBool, "~/set_foot_mode", self._on_set_foot_mode)
         self.create_timer(1.0 / values["control_rate_hz"], self._on_timer)
         self._frame_id = values["frame_id"]
-        self._period_s = 1.0 / values["control_rate_hz"]
         self._visualization_period_s = 1.0 / values["visualization_rate_hz"]
         self._last_publish_s = None
         self._last_visualization_s = None
@@ -100,8 +99,11 @@ class KinematicsNode(Node):
 
     def _on_timer(self) -> None:
         # A command answers at once (so the sim's lockstep tick sees the planner's decision, not the previous
-        # one); the timer keeps the gait and the stale-command stop going when no command comes.
-        silent = self._last_publish_s is None or self._now_s() - self._last_publish_s > 1.5 * self._period_s
+        # one); the timer keeps the gait going, and the stale-command stop once no command came for
+        # cmd_vel_timeout_s. Not sooner: a timer publication of the old command while the next one is on its way
+        # would be taken by sim_world's lockstep for the answer to the planner's step.
+        silent = (self._last_publish_s is None
+                  or self._now_s() - self._last_publish_s > self.controller.values["cmd_vel_timeout_s"])
         if silent or self.controller.state != "wheel":
             self._publish()
 

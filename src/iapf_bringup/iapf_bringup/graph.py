@@ -7,7 +7,7 @@ overrides, and renders the ``--ros-args`` a ROS user would pass to ``ros2 run``.
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -83,12 +83,9 @@ def graph(
     """
     if drive not in ("joint_commands", "cmd_vel"):
         raise ValueError(f"drive must be 'joint_commands' or 'cmd_vel', got {drive!r}")
-    lockstep_nodes = ["lidar_sim", "uwb_sim", "iapf_planner"] + (["hybrid_leg_kinematics"]
-                                                                   if drive == "joint_commands" else [])
     nodes = [
         NodeLaunch("sim_world", "sim_world.sim_world_node", "sim_world.sim_world_node:SimWorldNode",
-                   {"scenario": scenario, "drive": drive, "lockstep_start_nodes": lockstep_nodes,
-                    **(sim_overrides or {})}),
+                   {"scenario": scenario, "drive": drive, **(sim_overrides or {})}),
         NodeLaunch("lidar_sim", "uwb_lidar_sim.lidar_node", "uwb_lidar_sim.lidar_node:LidarSimNode",
                    {"scenario": scenario}),
         NodeLaunch("uwb_sim", "uwb_lidar_sim.uwb_node", "uwb_lidar_sim.uwb_node:UwbSimNode",
@@ -106,7 +103,9 @@ def graph(
     if rerun_rrd is not None:
         nodes.append(NodeLaunch("rerun_bridge", "iapf_bringup.rerun_bridge",
                                 "iapf_bringup.rerun_bridge:RerunBridgeNode", {"rrd_path": rerun_rrd}))
-    return nodes
+    # The world waits at t = 0 until every other node of the graph is up (sim_world's lockstep start).
+    start_nodes = {"lockstep_start_nodes": [node.name for node in nodes[1:]]}
+    return [replace(nodes[0], overrides={**start_nodes, **nodes[0].overrides}), *nodes[1:]]
 
 
 def names(nodes: Sequence[NodeLaunch]) -> list[str]:

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
 from iapf_common.cli import (EXIT_GOAL_FAILED, EXIT_GOAL_NOT_REACHED, EXIT_NODE_FAILED, EXIT_OK, EXIT_USAGE,
-                             UsageError, run_command, writable_dir)
+                             UsageError, run_command, writable_dir, writable_file)
 from iapf_common.dds import DomainClaim, isolated_environment
 from iapf_common.parameters import load_ros_params_file, validate
 from iapf_common.params_files import check_graph_sections
@@ -277,7 +277,7 @@ def run(scenario: str, algorithm: str = "iapf", drive: str = "joint_commands", r
         bag_name: str = "", real_time_factor: float = 0.0, wall_timeout_s: float = 600.0, sink=None,
         domain_id: int | None = None, planner_overrides: Mapping[str, Any] | None = None,
         rerun_rrd: str | None = None, respawn: Sequence[str] = (), respawn_delay_s: float = 1.0,
-        params_file: str | None = None, progress: Optional[bool] = False) -> dict:
+        params_file: str | None = None, progress: Optional[bool] = False, trajectory: str | None = None) -> dict:
     """Run one episode of ``scenario`` through the process graph and return sim_world's summary with
     ``node_exit_codes`` and ``exit_code`` (README, "Exit codes").
 
@@ -288,9 +288,11 @@ def run(scenario: str, algorithm: str = "iapf", drive: str = "joint_commands", r
     ``respawn``: nodes restarted ``respawn_delay_s`` after they exit (every other node is required).
     ``params_file``: a params file shared by the graph (each node also reads its own section of it, after its
     config file); a section that matches no node is refused. ``progress``: the progress bar (None: on a tty).
+    ``trajectory``: sim_world writes the true pose at every step there (CSV).
     """
     overrides = {**load_scenario(resolve_scenario_path(scenario)).planner_overrides, **(planner_overrides or {})}
-    sim_values = {"real_time_factor": real_time_factor}
+    sim_values = {"real_time_factor": real_time_factor, **({"trajectory_path": str(Path(trajectory).resolve())}
+                                                           if trajectory else {})}
     loaded = check_inputs(scenario, overrides, sim_values)
     if record_dir is not None:
         bag_name = recording_bag_name(record_dir, bag_name)
@@ -357,15 +359,19 @@ def _main(argv: Sequence[str] | None) -> int:
     parser.add_argument("--params-file", default=None, metavar="FILE",
                         help="a params file shared by the graph: each node reads its section after its own "
                              "config file; a section matching no node is refused")
+    parser.add_argument("--trajectory", default=None, metavar="CSV",
+                        help="write the robot's true pose at every step there (two runs compare step by step)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (none on a non-tty either)")
     args = parser.parse_args(argv)
+    if args.trajectory:
+        writable_file(args.trajectory, "--trajectory")
     if args.guidance and args.algorithm != "iapf":
         parser.error("--guidance guides the IAPF: use it with --algorithm iapf")
     summary = run(args.scenario, args.algorithm, args.drive, None if args.no_record else args.record_dir,
                   args.bag_name, args.real_time_factor, args.wall_timeout_s,
                   planner_overrides=guidance_overrides(args.scenario) if args.guidance else None, rerun_rrd=args.rerun,
                   respawn=args.respawn, respawn_delay_s=args.respawn_delay, params_file=args.params_file,
-                  progress=False if args.no_progress else None)
+                  progress=False if args.no_progress else None, trajectory=args.trajectory)
     print(json.dumps(summary, indent=2))
     return summary["exit_code"]
 

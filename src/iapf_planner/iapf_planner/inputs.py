@@ -20,6 +20,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from iapf_common.frames import yaw_from_quaternion
+from iapf_planner.occupancy_grid import GridGeometry, SiteMap
 from iapf_planner.pipeline import NavigationPipeline, ScanReading
 
 KINDS = ("odom", "tag0", "goal", "tag1", "scan")
@@ -81,6 +82,20 @@ def scan_reading(message: Any) -> Reading:
                                               message.range_max, message.angle_max),))
 
 
+def site_map_from_message(message: Any) -> SiteMap:
+    """A ``/map`` message as a :class:`SiteMap`; ValueError when it is not an axis-aligned grid in ``map``."""
+    info, origin = message.info, message.info.origin
+    if message.header.frame_id != "map":
+        raise ValueError(f"frame_id {message.header.frame_id!r}, expected 'map'")
+    if abs(origin.orientation.z) > 1e-6 or abs(origin.orientation.x) > 1e-6 or abs(origin.orientation.y) > 1e-6:
+        raise ValueError("a rotated map origin is not supported")
+    if len(message.data) != info.width * info.height:
+        raise ValueError(f"{len(message.data)} cells for {info.width} x {info.height}")
+    geometry = GridGeometry(np.array([origin.position.x, origin.position.y]), float(info.resolution), info.width,
+                            info.height)
+    return SiteMap(geometry, np.asarray(message.data, dtype=np.int16).reshape(info.height, info.width))
+
+
 CONVERTERS: dict[str, Callable[[Any], Reading]] = {
     "odom": odometry_reading, "tag0": tag0_reading, "goal": goal_reading, "tag1": tag1_reading,
     "scan": scan_reading}
@@ -101,10 +116,6 @@ class InputQueue:
     def pending_ns(self, kind: str) -> list[int]:
         """The stamps of the queued readings of ``kind``."""
         return [item[0] for item in self._pending if item[3].kind == kind]
-
-    @property
-    def scan_pending(self) -> bool:
-        return bool(self.pending_ns("scan"))
 
     def apply(self, pipeline: NavigationPipeline) -> list[tuple[Reading, Optional[str]]]:
         """Feed every queued reading to ``pipeline`` in the fixed order; each scan with why it was rejected

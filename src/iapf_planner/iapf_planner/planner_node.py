@@ -10,7 +10,8 @@ otherwise on a timer and at once on each scan. Publishes ``/cmd_vel`` (geometry_
 (PointStamped), ``/iapf/markers`` (MarkerArray: ns ``forces`` ids 0 attractive, 1 repulsive, 2 total; ns
 ``trap``) and ``/iapf/status`` (DiagnosticArray: mode, status, collision_monitor, recoveries, distance to goal,
 local minimum, faults, rejected inputs, clock jumps, guidance, ``input_stamps``: the stamp of the latest message
-of each input topic the step used; see the README's "Safety layer"). With
+of each input topic the step used, ``cmd``: the step's twist ``[v, omega]``; see the README's "Safety layer").
+With
 ``guidance_enabled`` also ``/iapf/grid`` (nav_msgs/OccupancyGrid, transient local, ``grid_publish_period_s``)
 and ``/iapf/global_path`` (nav_msgs/Path, on every replan); with ``guidance_use_map`` it subscribes ``/map``
 (nav_msgs/OccupancyGrid, transient local, frame ``map``) and seeds the grid with it; see GUIDANCE.md.
@@ -34,9 +35,9 @@ from visualization_msgs.msg import Marker, MarkerArray
 from iapf_common.schedule import PeriodicSchedule
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
-from iapf_planner.occupancy_grid import GridGeometry, SiteMap
+from iapf_planner.occupancy_grid import SiteMap
 from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams
-from iapf_planner.inputs import CONVERTERS, InputQueue, stamps_s
+from iapf_planner.inputs import CONVERTERS, InputQueue, site_map_from_message, stamps_s
 from iapf_planner.pipeline import NavigationPipeline, PipelineResult
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -44,20 +45,6 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 GRID_PUBLISH_PERIOD_S = 1.0
 FORCE_ARROW_M_PER_UNIT = 1.0 / 400.0  # an arrow of 1 m is the IAPF far-field attraction k_ax * d0 = 400
 FORCE_ARROW_MAX_M = 3.0
-
-
-def site_map_from_message(message: OccupancyGrid) -> SiteMap:
-    """A ``/map`` message as a :class:`SiteMap`; ValueError when it is not an axis-aligned grid in ``map``."""
-    info, origin = message.info, message.info.origin
-    if message.header.frame_id != "map":
-        raise ValueError(f"frame_id {message.header.frame_id!r}, expected 'map'")
-    if abs(origin.orientation.z) > 1e-6 or abs(origin.orientation.x) > 1e-6 or abs(origin.orientation.y) > 1e-6:
-        raise ValueError("a rotated map origin is not supported")
-    if len(message.data) != info.width * info.height:
-        raise ValueError(f"{len(message.data)} cells for {info.width} x {info.height}")
-    geometry = GridGeometry(np.array([origin.position.x, origin.position.y]), float(info.resolution), info.width,
-                            info.height)
-    return SiteMap(geometry, np.asarray(message.data, dtype=np.int16).reshape(info.height, info.width))
 
 
 class PlannerNode(Node):
@@ -73,15 +60,14 @@ class PlannerNode(Node):
         self.markers_pub = self.create_publisher(MarkerArray, "/iapf/markers", RELIABLE)
         self.status_pub = self.create_publisher(DiagnosticArray, "/iapf/status", RELIABLE)
         self._inputs = InputQueue()
-        self._input_topics = {}
-        for kind, message_type, topic, qos in (
+        self._input_subscriptions = {
+            kind: self.create_subscription(message_type, topic, lambda message, k=kind: self._on_input(k, message), qos)
+            for kind, message_type, topic, qos in (
                 ("scan", LaserScan, "/scan", qos_profile_sensor_data),
                 ("tag0", PoseWithCovarianceStamped, "/uwb/tag0/pose", RELIABLE),
                 ("tag1", PoseWithCovarianceStamped, "/uwb/tag1/pose", RELIABLE),
-                ("odom", Odometry, "/odom", RELIABLE), ("goal", PoseStamped, "/goal_pose", RELIABLE)):
-            subscription = self.create_subscription(message_type, topic,
-                                                    lambda message, k=kind: self._on_input(k, message), qos)
-            self._input_topics[kind] = subscription.topic_name
+                ("odom", Odometry, "/odom", RELIABLE), ("goal", PoseStamped, "/goal_pose", RELIABLE))}
+        self._input_topics = {kind: sub.topic_name for kind, sub in self._input_subscriptions.items()}
         self._site_map: SiteMap | None = None
         if self.values["guidance_enabled"] and self.values["guidance_use_map"]:
             self.create_subscription(OccupancyGrid, "/map", self._on_map, LATCHED)
@@ -134,11 +120,22 @@ class PlannerNode(Node):
         if kind == "scan" and (not self._sim_time or reading.t_ns == self._tick_ns):
             self.control_step(None if not self._sim_time else self._tick_ns * 1e-9)
 
+    def _drain_inputs(self) -> None:
+        """Take every input message already delivered: an executor hands over one message per subscription
+        and turn, so a burst (a starved process, a replay) would otherwise leave some for after the step."""
+        for kind, subscription in self._input_subscriptions.items():
+            with subscription.handle:
+                while (taken := subscription.handle.take_message(subscription.msg_type, subscription.raw)):
+                    self._on_input(kind, taken[0])
+
     def _on_clock(self, message: Clock) -> None:
         """A tick of the sim clock: step at a control instant, or when a scan came since the last step."""
-        self._tick_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
-        if self._control.due(self._tick_ns) or self._inputs.scan_pending:
-            self.control_step(self._tick_ns * 1e-9)
+        self._drain_inputs()
+        self._tick_ns = tick_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
+        # A scan counts at the tick of its stamp: sim_world repeats a tick while it waits, and a scan of the next
+        # step may already be queued then.
+        if self._control.due(tick_ns) or any(t_ns <= tick_ns for t_ns in self._inputs.pending_ns("scan")):
+            self.control_step(tick_ns * 1e-9)
 
     def _apply_inputs(self) -> None:
         for reading, problem in self._inputs.apply(self.pipeline):
@@ -217,6 +214,7 @@ class PlannerNode(Node):
             KeyValue(key="clock_jumps", value=str(pipeline.clock_jumps)),
             KeyValue(key="scan_stamp_s", value=f"{self._scan_stamp_s:.9f}"),
             KeyValue(key="input_stamps", value=json.dumps(stamps_s(self._inputs.stamps_ns, self._input_topics))),
+            KeyValue(key="cmd", value=json.dumps([float(result.cmd_v_mps), float(result.cmd_omega_radps)])),
             KeyValue(key="guidance", value=result.guidance.mode if result.guidance is not None else "off")])
         array = DiagnosticArray(status=[status])
         array.header.stamp = Time(nanoseconds=int(round(t_s * 1e9))).to_msg()

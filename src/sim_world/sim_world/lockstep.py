@@ -21,8 +21,9 @@ waited for until it reports again, a planner that missed it is waited for again 
 
 Before the first step the world is held at t = 0 (**start**): the nodes named in ``start_nodes`` must be in
 the ROS graph, every sensor must have reported t = 0 with each of its sample publishers matched to every
-subscriber sim_world can see, and sim_world's own publishers must be matched; meanwhile the node republishes
-t = 0. So no node starts late into a moving world, and a late start does not change the run.
+subscriber sim_world can see, and sim_world's own publishers must be matched, for :data:`START_SETTLE_S`;
+meanwhile the node republishes t = 0. So no node starts late into a moving world, and a late start does not
+change the run.
 """
 from __future__ import annotations
 
@@ -32,6 +33,9 @@ from typing import Iterable, Mapping, Optional, Sequence
 from iapf_common.schedule import PeriodicSchedule
 
 START, SENSING, PLANNING = "start", "sensing", "planning"
+START_SETTLE_S = 1.0
+"""Wall seconds the start conditions must hold before the world leaves t = 0: two discovery periods of the
+recorder (0.5 s), so a recording holds the run from its first step."""
 
 
 @dataclass(frozen=True)
@@ -49,8 +53,10 @@ class LockstepPacer:
     """The two waits of each step and the start hold (module docstring); ``notes`` collects what to log."""
 
     def __init__(self, control_period_s: float, timeout_s: float, step_topics: Sequence[str] = ("/scan",),
-                 start_nodes: Sequence[str] = ()):
+                 start_nodes: Sequence[str] = (), start_settle_s: float = START_SETTLE_S):
         self.timeout_s = timeout_s
+        self.start_settle_s = start_settle_s
+        self._ready_since_s: Optional[float] = None
         self.step_topics = frozenset(step_topics)
         self.start_nodes = frozenset(name.strip("/") for name in start_nodes)
         self._control = PeriodicSchedule(control_period_s)
@@ -118,8 +124,10 @@ class LockstepPacer:
     # Decisions ----------------------------------------------------------------------------------------------
 
     def start_due(self, present_nodes: Iterable[str], own_publishers_matched: bool,
-                  visible_subscribers: Mapping[str, int]) -> bool:
-        """Whether the start hold at t = 0 ends now (then the first step may be taken)."""
+                  visible_subscribers: Mapping[str, int], wall_s: float) -> bool:
+        """Whether the start hold at t = 0 ends now (then the first step may be taken): everything is ready
+        and has been for ``start_settle_s`` (nodes that find topics by polling, as a recorder does, subscribe
+        meanwhile)."""
         if self.phase != START:
             return False
         missing = self.start_nodes - {name.strip("/") for name in present_nodes}
@@ -127,9 +135,14 @@ class LockstepPacer:
             t_ns >= 0 and all(count >= visible_subscribers.get(topic, 0)
                               for topic, count in self._subscribers.get(node, {}).items())
             for node, t_ns in self._reported.items())
-        if ready:
-            self.phase, self._planner_due = PLANNING, False
-        return ready
+        if not ready:
+            self._ready_since_s = None
+            return False
+        self._ready_since_s = wall_s if self._ready_since_s is None else self._ready_since_s
+        if wall_s - self._ready_since_s < self.start_settle_s:
+            return False
+        self.phase, self._planner_due = PLANNING, False
+        return True
 
     def waiting_for(self, present_nodes: Iterable[str]) -> list[str]:
         """During the start hold: the start nodes not in the graph yet and the sensors not reported yet."""

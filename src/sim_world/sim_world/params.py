@@ -39,6 +39,8 @@ SIM_WORLD_PARAMETERS = [
                   "End the episode at the first collision (else keep going and count every colliding step)."),
     ParameterSpec("shutdown_on_episode_end", False, "Shut the node down when the episode ends (launcher runs)."),
     ParameterSpec("summary_path", "", "Where to write the episode summary as JSON at the end ('' = nowhere)."),
+    ParameterSpec("trajectory_path", "", "Where to write the robot's true pose at every step as CSV (t_s, x_m, "
+                  "y_m, yaw_rad) at the end ('' = nowhere): two runs compare step by step."),
     ParameterSpec("goal_publish_rate_hz", 10.0, "Rate of /goal_pose (moving goals move between messages).",
                   0.1, 100.0),
     ParameterSpec("obstacles_publish_rate_hz", 10.0, "Rate of /sim/obstacles (moving obstacle markers).",

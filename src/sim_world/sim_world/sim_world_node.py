@@ -86,6 +86,7 @@ def odometry_message(t_s: float, frame: str, pose, v_mps: float, omega_radps: fl
 SCENARIO_TOPIC = "/sim/scenario"
 TICKS_TOPIC = "/sim/sensor_ticks"
 WATCHDOG_PERIOD_S = 0.1
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
 def stamp_ns(message_stamp: TimeMsg) -> int:
@@ -152,6 +153,7 @@ class SimWorldNode(Node):
         self._foot_twist = (0.0, 0.0, -math.inf)
         self._planner_status = ""
         self._planner_failed_since_s: float | None = None
+        self._trajectory: list[tuple[float, ...]] = [(0.0, *map(float, self.robot.state.pose))]
         self._path_length_m = 0.0
         self._min_clearance_m = math.inf
         self._collision_steps = 0
@@ -284,7 +286,8 @@ class SimWorldNode(Node):
         if pacer is None or self.outcome is not None:
             return
         pacer.sensor_nodes(_fqn(info.node_name, info.node_namespace)
-                           for info in self.get_publishers_info_by_topic(TICKS_TOPIC))
+                           for info in self.get_publishers_info_by_topic(TICKS_TOPIC)
+                           if info.node_name != UNKNOWN_NODE)  # an endpoint seen before its node's name
         if pacer.phase == "start":
             self._hold_start()
             return
@@ -299,7 +302,7 @@ class SimWorldNode(Node):
         matched = all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in own)
         visible = {topic: self.count_subscribers(topic) for topic in self.pacer.sample_topics()}
         present = self._graph_fqns()
-        if self.pacer.start_due(present, matched, visible):
+        if self.pacer.start_due(present, matched, visible, self._wall_s()):
             self.get_logger().info("every lockstep node is up: the episode starts")
             self._advance()
         else:
@@ -317,6 +320,7 @@ class SimWorldNode(Node):
         self.steps += 1
         self.t_s = self.steps * dt_s
         self._path_length_m += math.hypot(*(state.xy - previous_xy))
+        self._trajectory.append((self.t_s, *map(float, state.pose)))
         outcome, clearance = episode_outcome(self.world, state, self.t_s, self.robot.radius_m,
                                              self.scenario.goal_tolerance_m, self.values["stop_on_collision"])
         self._min_clearance_m = min(self._min_clearance_m, clearance)
@@ -428,6 +432,9 @@ class SimWorldNode(Node):
     def _write_summary(self) -> None:
         if self.values["summary_path"]:
             Path(self.values["summary_path"]).write_text(json.dumps(self.summary, indent=2))
+        if self.values["trajectory_path"]:
+            rows = "".join(",".join(repr(value) for value in row) + "\n" for row in self._trajectory)
+            Path(self.values["trajectory_path"]).write_text("t_s,x_m,y_m,yaw_rad\n" + rows)
 
     def _end_episode(self, outcome: str) -> None:
         self.outcome = outcome

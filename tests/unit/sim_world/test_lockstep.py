@@ -9,11 +9,11 @@ STEP_NS = 50_000_000
 
 def started(timeout_s=2.0, step_topics=("/scan",)):
     """A pacer past its start hold, with the sensors lidar and uwb known (both reported t = 0)."""
-    pacer = LockstepPacer(0.1, timeout_s, step_topics, start_nodes=["lidar", "uwb", "planner"])
+    pacer = LockstepPacer(0.1, timeout_s, step_topics, start_nodes=["lidar", "uwb", "planner"], start_settle_s=0.0)
     pacer.sensor_nodes(["/lidar", "/uwb"])
     for node in ("/lidar", "/uwb"):
         pacer.sensor_tick(SensorTick(node, 0, (), {"/scan": 1}))
-    assert pacer.start_due(["/lidar", "/uwb", "/planner"], True, {"/scan": 1})
+    assert pacer.start_due(["/lidar", "/uwb", "/planner"], True, {"/scan": 1}, 0.0)
     return pacer
 
 
@@ -29,17 +29,19 @@ def test_periodic_instants_are_counted_from_zero_whenever_the_counting_starts():
     assert not first.due(5 * STEP_NS) and first.due(8 * STEP_NS)  # a clock gone back counts from there
 
 
-def test_the_start_waits_for_the_named_nodes_every_sensor_and_matched_publishers():
-    pacer = LockstepPacer(0.1, 2.0, start_nodes=["lidar_sim", "iapf_planner"])
+def test_the_start_waits_for_the_named_nodes_every_sensor_and_matched_publishers_for_a_while():
+    pacer = LockstepPacer(0.1, 2.0, start_nodes=["lidar_sim", "iapf_planner"], start_settle_s=1.0)
     assert pacer.phase == START
     pacer.sensor_nodes(["/lidar_sim"])
-    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {})  # the lidar has not reported t = 0
+    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {}, 0.0)  # the lidar has not reported t = 0
     assert pacer.waiting_for(["/lidar_sim"]) == ["iapf_planner", "lidar_sim"]
     pacer.sensor_tick(SensorTick("/lidar_sim", 0, (), {"/scan": 0}))
-    assert not pacer.start_due(["/lidar_sim"], True, {"/scan": 1})  # the planner is not up
-    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {"/scan": 1})  # /scan not matched to it
-    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], False, {"/scan": 0})  # ours not matched
-    assert pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {"/scan": 0})
+    assert not pacer.start_due(["/lidar_sim"], True, {"/scan": 1}, 0.1)  # the planner is not up
+    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {"/scan": 1}, 0.2)  # /scan not matched to it
+    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], False, {"/scan": 0}, 0.3)  # ours not matched
+    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {"/scan": 0}, 0.4)  # ready...
+    assert not pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {"/scan": 0}, 1.3)  # ... not for 1 s yet
+    assert pacer.start_due(["/lidar_sim", "/iapf_planner"], True, {"/scan": 0}, 1.5)
     assert pacer.phase == PLANNING and pacer.step_due(0.0)  # no planner step at t = 0: the first step follows
 
 

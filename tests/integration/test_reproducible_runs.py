@@ -1,0 +1,88 @@
+"""The same scenario, seeds and parameters twice give the same run: in-process and as processes.
+
+sim_world's lockstep (sim_world.lockstep) makes every node compute on exactly the data of each step, so how
+the processes are scheduled no longer leaks into the outcome: both runs end the same way at the same sim
+time, and the robot's ground truth is the same at every step (compared to 1e-9 m: float noise; measured
+identical). A run that had a lockstep miss (a sample that reached the planner after its step) would say so
+in its summary; none may occur here.
+"""
+import io
+
+import numpy as np
+import pytest
+
+from iapf_bringup.inprocess import run_in_process
+from iapf_bringup.launch_graph import run
+
+pytestmark = [pytest.mark.ros, pytest.mark.integration]
+
+# A pedestrian crossing the path and a post: the planner's moving-obstacle terms and the tracker take part.
+CROSSING = """
+name: crossing_run
+description: a 7 m run past a post with a pedestrian crossing, for the reproducibility tests
+timeout_s: 60.0
+planner_overrides: {robot_speed_mps: 0.5}
+robot: {start: [1.0, 3.0, 0.0], radius_m: 0.5}
+world:
+  bounds: {x_m: [0.0, 10.0], y_m: [0.0, 6.0]}
+  static_obstacles:
+    - {type: circle, center: [4.0, 2.2], radius_m: 0.3}
+  moving_obstacles:
+    - name: pedestrian
+      radius_m: 0.3
+      position: [6.0, 5.5]
+      motion: {type: back_and_forth, to: [6.0, 0.5], speed_mps: 0.3}
+  goal: {position: [8.0, 3.0]}
+"""
+SUMMARY_KEYS = ("outcome", "sim_time_s", "path_length_m", "min_clearance_m", "collision_steps", "final_pose")
+
+
+@pytest.fixture
+def scenario(tmp_path):
+    path = tmp_path / "crossing_run.yaml"
+    path.write_text(CROSSING)
+    return str(path)
+
+
+def assert_same_trajectory(first: dict, second: dict):
+    """Two {sim time: (x, y)} tracks: the same steps, the same positions within float noise."""
+    assert sorted(first) == sorted(second)
+    a, b = (np.array([track[t] for t in sorted(track)]) for track in (first, second))
+    assert np.max(np.abs(a - b)) <= 1e-9, np.max(np.abs(a - b))
+
+
+def in_process_track(scenario: str) -> tuple[dict, dict]:
+    track = {}
+
+    def observe(nodes):
+        sim = nodes["sim_world"]
+        track[round(sim.t_s, 9)] = tuple(sim.robot.state.xy)
+
+    result = run_in_process(scenario, observe=observe, wall_timeout_s=240)
+    assert result.summary is not None, "no episode end within the wall timeout"
+    return result.summary, track
+
+
+def test_an_in_process_graph_run_twice_gives_the_same_outcome_and_trajectory(scenario):
+    first_summary, first = in_process_track(scenario)
+    second_summary, second = in_process_track(scenario)
+    assert first_summary["outcome"] == "goal_reached" and first_summary["lockstep_misses"] == 0, first_summary
+    assert {k: first_summary[k] for k in SUMMARY_KEYS} == {k: second_summary[k] for k in SUMMARY_KEYS}
+    assert_same_trajectory(first, second)
+
+
+def process_track(scenario: str, tmp_path, name: str) -> tuple[dict, dict]:
+    trajectory = tmp_path / f"{name}.csv"
+    summary = run(scenario, record_dir=None, wall_timeout_s=300, sink=io.StringIO(), trajectory=str(trajectory))
+    rows = np.loadtxt(trajectory, delimiter=",", skiprows=1)
+    return summary, {round(t, 9): (x, y) for t, x, y, _ in rows}
+
+
+def test_a_process_graph_run_twice_gives_the_same_outcome_and_trajectory(scenario, tmp_path):
+    first_summary, first = process_track(scenario, tmp_path, "first")
+    second_summary, second = process_track(scenario, tmp_path, "second")
+    assert first_summary["exit_code"] == 0 and first_summary["lockstep_misses"] == 0, first_summary
+    assert second_summary["lockstep_misses"] == 0, second_summary
+    assert {k: first_summary[k] for k in SUMMARY_KEYS} == {k: second_summary[k] for k in SUMMARY_KEYS}
+    assert len(first) == round(first_summary["sim_time_s"] / 0.05) + 1
+    assert_same_trajectory(first, second)
