@@ -21,5 +21,7 @@ setup(
     maintainer_email='iapf@example.org',
     description='Shared plumbing of the IAPF stack.',
     license='Apache-2.0',
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'iapf_env = iapf_common.dds:main',
+    ]},
 )

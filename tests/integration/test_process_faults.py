@@ -8,6 +8,7 @@ ROS domain (``/sim/ground_truth``, ``/sim/events``).
 import io
 import json
 import os
+import re
 import signal
 
 import pytest
@@ -99,7 +100,7 @@ def test_a_killed_node_stops_the_robot_and_its_restart_resumes_the_run(tmp_path,
     if killed == "lidar_sim":
         assert "scan stale" in output, output[-4000:]
     if killed == "iapf_planner":
-        assert "no drive command for the tick" in output, output[-4000:]
+        assert re.search(r"no (planner status|drive command) for the tick at .* stepping on", output), output[-4000:]
     assert {name: process.returncode for name, process in processes.items()} == {name: 0 for name in nodes}
 
 
@@ -149,6 +150,6 @@ def test_a_full_disk_loses_messages_the_run_still_reaches_the_goal_and_the_recor
     recorder_lines = [line for line in output.splitlines() if line.startswith("[bag_recorder]")]
     assert any("ERROR" in line and "No space left on device" in line for line in recorder_lines), \
         "\n".join(recorder_lines[-30:])
-    assert any("LOST (not written)" in line for line in recorder_lines), "\n".join(recorder_lines[-30:])
+    assert any("LOST" in line for line in recorder_lines), "\n".join(recorder_lines[-30:])
     assert processes["bag_recorder"].returncode == 1, "\n".join(recorder_lines[-30:])
     assert not any(full_disk.iterdir()), "the full disk was mounted on the host"

@@ -26,13 +26,14 @@ from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from iapf_bringup import mcap_layout as layout
+from iapf_common.cli import EXIT_DATA, UsageError, run_command, writable_dir
 from iapf_bringup.recorder import BagWriteError, BagWriter
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 RECOVER_COMMAND = "bag_recover"
 RECOVER_HINT = f"; `{RECOVER_COMMAND} BAG` writes a closed copy"
 """Ends the note on a file that was not closed or is cut short."""
-EXIT_ERROR = 1
+EXIT_ERROR = EXIT_DATA
 
 
 class BagReadError(RuntimeError):
@@ -236,7 +237,12 @@ def recover_bag(bag: str | Path, output: Optional[str | Path] = None) -> Recover
 
 
 def run(argv: Optional[Sequence[str]] = None) -> int:
-    """The ``bag_recover`` command; returns the exit status."""
+    """The ``bag_recover`` command: 0; 1 for an unusable bag or a failed write; 2 for a bad output path; 130
+    on Ctrl-C."""
+    return run_command("bag_recover", _main, argv)
+
+
+def _main(argv: Optional[Sequence[str]]) -> int:
     parser = argparse.ArgumentParser(prog="bag_recover", description="Rewrite a bag whose recording was not "
                                      "closed (or a file cut short) into a closed bag with summary and metadata.yaml.")
     parser.add_argument("bag", help="bag directory or .mcap file")
@@ -244,7 +250,12 @@ def run(argv: Optional[Sequence[str]] = None) -> int:
                         help="new bag directory (default: <bag>_recovered beside the bag; never overwritten)")
     args = parser.parse_args(argv)
     try:
-        report = recover_bag(args.bag, args.output)
+        bag_files(args.bag)
+        output = Path(args.output) if args.output else default_recovered_path(args.bag)
+        if output.exists():
+            raise UsageError(f"-o {output}: exists (a bag is never overwritten)")
+        writable_dir(output.parent, "-o")
+        report = recover_bag(args.bag, output)
     except (BagReadError, BagWriteError) as error:
         print(f"bag_recover: error: {error}", file=sys.stderr)
         return EXIT_ERROR

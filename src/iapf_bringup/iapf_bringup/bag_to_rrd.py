@@ -17,13 +17,14 @@ from typing import Any, Callable, Mapping, Optional, Sequence
 import rerun as rr
 from mcap_ros2._dynamic import generate_dynamic
 
-from iapf_common.parameters import ParameterError, load_ros_params_file, validate
+from iapf_common.cli import EXIT_DATA, run_command, writable_file
+from iapf_common.parameters import load_ros_params_file, validate
 from iapf_common.paths import config_file
 from iapf_bringup.bag_reader import BagReadError, bag_files, iter_bag
 from iapf_bringup.rerun_mapping import MAPPING_PARAMETERS, TOPIC_TYPES, RerunMapper, blueprint, planner_parameters
 
 APPLICATION_ID = "iapf_navigation"
-EXIT_ERROR = 1
+EXIT_ERROR = EXIT_DATA
 
 
 @dataclass
@@ -50,8 +51,10 @@ def default_rrd_path(bag: str | Path) -> Path:
 
 
 def convert(bag: str | Path, rrd_path: Optional[str | Path] = None,
-            params: Optional[Mapping[str, Any]] = None) -> ConversionReport:
-    """Write the ``.rrd`` of ``bag``; raises BagReadError for unreadable or foreign bags."""
+            params: Optional[Mapping[str, Any]] = None,
+            on_message: Callable[[], None] = lambda: None) -> ConversionReport:
+    """Write the ``.rrd`` of ``bag``; raises BagReadError for unreadable or foreign bags. ``on_message`` is
+    called after each message read (a progress bar)."""
     bag_files(bag)
     report = ConversionReport(Path(rrd_path) if rrd_path else default_rrd_path(bag))
     report.rrd_path.parent.mkdir(parents=True, exist_ok=True)
@@ -69,6 +72,7 @@ def convert(bag: str | Path, rrd_path: Optional[str | Path] = None,
                 report.logged += 1
             else:
                 report.skipped_topics.add(message.topic)
+            on_message()
     finally:
         recording.flush()
         recording.disconnect()
@@ -83,16 +87,23 @@ def how_to_open(bag: str | Path, rrd_path: str | Path) -> str:
     ])
 
 
-def run(argv: Optional[Sequence[str]] = None) -> int:
+def _main(argv: Optional[Sequence[str]]) -> int:
+    from tqdm import tqdm
+
     parser = argparse.ArgumentParser(prog="bag_to_rrd", description="Convert a recorded bag to a Rerun .rrd.")
     parser.add_argument("bag", help="bag directory or .mcap file")
     parser.add_argument("-o", "--output", default=None, help="output .rrd (default: <bag>/<bag name>.rrd)")
     parser.add_argument("--params-file", default=None, type=Path,
                         help="ROS params file with a rerun_bridge section (default config/rerun_bridge.yaml)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (none on a non-tty either)")
     args = parser.parse_args(argv)
     try:
-        report = convert(args.bag, args.output, mapping_parameters(args.params_file))
-    except (BagReadError, ParameterError, FileNotFoundError) as error:
+        bag_files(args.bag)
+        params = mapping_parameters(args.params_file)
+        output = writable_file(args.output or default_rrd_path(args.bag), "-o")  # before the conversion
+        with tqdm(unit="msg", desc="bag_to_rrd", file=sys.stderr, disable=True if args.no_progress else None) as bar:
+            report = convert(args.bag, output, params, on_message=bar.update)
+    except BagReadError as error:
         print(f"bag_to_rrd: error: {error}", file=sys.stderr)
         return EXIT_ERROR
     for note in report.truncated:
@@ -100,6 +111,12 @@ def run(argv: Optional[Sequence[str]] = None) -> int:
     print(f"bag_to_rrd: logged {report.logged} messages to {report.rrd_path}")
     print(how_to_open(args.bag, report.rrd_path))
     return 0
+
+
+def run(argv: Optional[Sequence[str]] = None) -> int:
+    """The ``bag_to_rrd`` command: 0; 1 for an unusable bag; 2 for a bad option, params file or output path;
+    130 on Ctrl-C."""
+    return run_command("bag_to_rrd", _main, argv)
 
 
 def main() -> None:

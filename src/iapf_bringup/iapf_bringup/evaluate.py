@@ -31,21 +31,23 @@ import dataclasses
 import math
 import shutil
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
 import yaml
 
+from iapf_common.cli import UsageError, run_command, writable_dir
 from iapf_common.paths import config_file
+from iapf_common.suggest import did_you_mean
 from sim_world.metrics import episode_metrics
 from sim_world.random_worlds import random_scenario
-from sim_world.scenario import Scenario, load_scenario
+from sim_world.scenario import Scenario, ScenarioError, load_scenario, scenario_names
 from sim_world.world import free_space_connected
 
+from iapf_bringup.batch import parallel_map
 from iapf_bringup.headless import (GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, HeadlessRun, grid_overrides,
-                                   run_headless)
+                                   load_config, run_headless)
 
 PAPER_SCENARIOS = ("collision_5_1", "goal_unreachable_5_2", "collinear_5_3", "u_trap_5_3", "dynamic_5_4")
 ARENA_SCENARIOS = ("experiment_arena",) + tuple(f"arena_variant_{i:02d}" for i in range(1, 11))
@@ -90,10 +92,16 @@ def solvable_random_seeds(count: int, first_seed: int = 0) -> tuple[list[int], i
 
 
 def load_named(name: str) -> Scenario:
-    """A scenario by file name under config/scenarios/, or ``random_<seed>``."""
-    if name.startswith("random_"):
-        return random_world(int(name.split("_", 1)[1]))
-    return load_scenario(config_file(f"scenarios/{name}.yaml"))
+    """A scenario by file name under config/scenarios/, or ``random_<seed>``; UsageError (with "did you
+    mean") for an unknown name, ScenarioError for a bad file."""
+    prefix, _, seed = name.partition("_")
+    if prefix == "random" and seed.isdigit():
+        return random_world(int(seed))
+    try:
+        return load_scenario(config_file(f"scenarios/{name}.yaml"))
+    except FileNotFoundError as error:
+        raise UsageError(f"--scenarios {name}: no such scenario{did_you_mean(name, scenario_names())} "
+                         f"({error}; or random_<seed>)") from error
 
 
 def summarize(name: str, algorithm: str, run: HeadlessRun) -> dict[str, Any]:
@@ -127,24 +135,11 @@ def run_all(names: Sequence[str], jobs: int = 1, progress: bool = True,
     """Rows and tracks of every (scenario, algorithm) pair, in input order; ``jobs`` worker processes;
     ``planner_overrides`` go over the config file and the scenario's overrides; ``algorithms`` from
     :data:`~iapf_bringup.headless.LOCAL_PLANNERS` (ValueError for another)."""
-    from tqdm import tqdm
-
     unknown = [a for a in algorithms if a not in LOCAL_PLANNERS]
     if unknown:
         raise ValueError(f"algorithms must be among {LOCAL_PLANNERS}, got {unknown}")
     tasks = [(name, algorithm, dict(planner_overrides or {})) for name in names for algorithm in algorithms]
-    bar = tqdm(total=len(tasks), desc="episodes", unit="ep", disable=not progress, file=sys.stderr)
-    outputs = []
-    if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for output in pool.map(_episode, tasks):
-                outputs.append(output)
-                bar.update()
-    else:
-        for task in tasks:
-            outputs.append(_episode(task))
-            bar.update()
-    bar.close()
+    outputs = parallel_map(_episode, tasks, jobs, progress, "episodes")
     rows = [row for row, _ in outputs]
     tracks = {(row["scenario"], row["algorithm"]): track for row, track in outputs}
     return rows, tracks
@@ -305,7 +300,7 @@ def _override(text: str) -> tuple[str, Any]:
     return name, yaml.safe_load(value)
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def _main(argv: Optional[Sequence[str]]) -> int:
     parser = argparse.ArgumentParser(prog="evaluate", description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenarios", nargs="*", default=list(DEFAULT_SCENARIOS),
                         help="scenario names under config/scenarios/ (default: the paper's five, the arena and "
@@ -322,6 +317,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     names = list(args.scenarios)
+    for name in names:  # every input checked before the first episode: one line, exit code 2
+        load_config(load_named(name), dict(args.set))
+    writable_dir(args.out, "--out")
     dropped = None
     random_names: list[str] = []
     if args.random > 0:
@@ -341,6 +339,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         arguments = " ".join(sys.argv[1:] if argv is None else argv)
         write_docs(markdown, args.out, config_file("iapf_planner.yaml").parents[1] / "docs", names, arguments)
     return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """The ``evaluate`` command: 0, or one line and 2 for bad input, 130 on Ctrl-C."""
+    return run_command("evaluate", _main, argv, input_errors=(ScenarioError,))
 
 
 if __name__ == "__main__":

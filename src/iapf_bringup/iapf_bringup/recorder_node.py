@@ -139,7 +139,8 @@ class BagRecorderNode(Node):
             bag = self._writer.close()
         except BagWriteError as error:
             self.exit_status = EXIT_DATA_LOST
-            self.get_logger().error(str(error))
+            self.get_logger().error(f"{error}: the bag is not closed ({self.dropped_messages} messages LOST before "
+                                    f"that); bag_recover {self.bag_dir} reads what was written")
             return None
         if self.dropped_messages:
             self.exit_status = EXIT_DATA_LOST

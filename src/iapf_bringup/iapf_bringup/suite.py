@@ -39,12 +39,12 @@ import math
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from iapf_common.cli import run_command, writable_dir
 from iapf_common.paths import config_file
 from iapf_planner.dwa import DwaLimits, DwaParams, DwaPlanner
 from iapf_planner.params import default_params
@@ -56,6 +56,7 @@ from sim_world.random_worlds import (corridor_scenario, crowd_scenario, dead_end
 from sim_world.scenario import Scenario, load_scenario
 
 from iapf_bringup import speed
+from iapf_bringup.batch import parallel_map
 from iapf_bringup.evaluate import ARENA_SCENARIOS, PAPER_SCENARIOS, plot_scenario
 from iapf_bringup.headless import GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, grid_overrides, run_headless
 
@@ -212,24 +213,6 @@ def _episode(task: tuple[str, str, str, float, float, float, Optional[float]]) -
     return summarize_run(set_name, name, planner, run, optimal_s, shortest_m, explore_m), run.result.poses
 
 
-def _map(function: Callable, tasks: list, jobs: int, progress: bool, label: str) -> list:
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(tasks), desc=label, unit="ep", disable=not progress, file=sys.stderr)
-    outputs = []
-    if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for output in pool.map(function, tasks):
-                outputs.append(output)
-                bar.update()
-    else:
-        for task in tasks:
-            outputs.append(function(task))
-            bar.update()
-    bar.close()
-    return outputs
-
-
 @dataclasses.dataclass
 class SuiteResult:
     """Rows of every run, the unsolvable worlds per set, the trajectories by (world, planner), wall time."""
@@ -246,7 +229,7 @@ def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = PLANNERS, jo
     overrides it)."""
     started = time.perf_counter()
     worlds = [(set_name, name) for set_name, names in sets.items() for name in names]
-    references = _map(_references, [name for _, name in worlds], jobs, progress, "references")
+    references = parallel_map(_references, [name for _, name in worlds], jobs, progress, "references")
     tasks, unsolvable = [], {}
     for (set_name, name), (shortest_m, optimal_s, explore_m) in zip(worlds, references):
         if math.isinf(optimal_s):
@@ -254,7 +237,7 @@ def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = PLANNERS, jo
             continue
         budget_s = timeout_s if timeout_s is not None else time_budget_s(load_world(name), shortest_m)
         tasks += [(set_name, name, planner, shortest_m, optimal_s, explore_m, budget_s) for planner in planners]
-    outputs = _map(_episode, tasks, jobs, progress, "suite")
+    outputs = parallel_map(_episode, tasks, jobs, progress, "suite")
     rows = [row for row, _ in outputs]
     tracks = {(row["world"], row["planner"]): poses for row, poses in outputs}
     return SuiteResult(rows, unsolvable, tracks, time.perf_counter() - started)
@@ -334,7 +317,7 @@ def throughput_worlds_per_min(jobs: int, names: Sequence[str] = THROUGHPUT_WORLD
     """Worlds per wall minute: each of ``names`` run for :data:`THROUGHPUT_SIM_S` sim seconds with IAPF."""
     tasks = [("throughput", name, "iapf", math.nan, 1.0, math.nan, THROUGHPUT_SIM_S) for name in names]
     began = time.perf_counter()
-    _map(_episode, tasks, jobs, False, "throughput")
+    parallel_map(_episode, tasks, jobs, False, "throughput")
     return 60.0 * len(names) / (time.perf_counter() - began)
 
 
@@ -606,7 +589,7 @@ def write_page(result: SuiteResult, sets: dict[str, list[str]], speed_figures: S
     return page
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def _main(argv: Optional[Sequence[str]]) -> int:
     parser = argparse.ArgumentParser(prog="benchmark_suite", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="one world per set (a smoke run)")
     parser.add_argument("--seeds", type=int, default=10, help="worlds per random set (default 10)")
@@ -618,6 +601,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error("--seeds must be >= 1")
+    writable_dir(args.out, "--out")  # checked before the hour of runs, not after it
+    writable_dir(args.docs_dir, "--docs-dir")
     began = time.perf_counter()
     sets = suite_sets(args.seeds, args.quick)
     result = run_suite(sets, PLANNERS, args.jobs, not args.no_progress)
@@ -630,6 +615,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(speed_section(figures))
     print(f"wrote {page} ({result.wall_s / 60.0:.1f} min)")
     return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """The ``benchmark_suite`` command: 0, or one line and 2 for bad input, 130 on Ctrl-C."""
+    return run_command("benchmark_suite", _main, argv)
 
 
 if __name__ == "__main__":

@@ -1,8 +1,16 @@
 """DDS isolation: localhost-only discovery and a domain of the run's own, so parallel runs never meet; the
-environment of a graph split across hosts (subnet discovery, static peers, UDP only)."""
+environment of a graph split across hosts (subnet discovery, static peers, UDP only).
+
+``iapf_env`` (:func:`main`) gives a shell the isolation ``launch_graph`` gives its nodes, for nodes started by
+hand: ``eval "$(iapf_env)"`` exports ``ROS_DOMAIN_ID`` (a domain no launcher or test run holds, claimed for as
+long as that shell lives) and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, and unsets ``ROS_LOCALHOST_ONLY``.
+"""
 from __future__ import annotations
 
+import argparse
 import os
+import sys
+import time
 from typing import Mapping, MutableMapping, Optional, Sequence
 
 
@@ -63,3 +71,48 @@ class DomainClaim:
     def release(self) -> None:
         """Give the domain back (closing the file drops the lock)."""
         self._handle.close()
+
+
+def shell_exports(domain_id: int) -> str:
+    """The shell lines that give a shell :func:`isolated_environment`."""
+    isolated_environment(domain_id, {})  # validates the domain
+    return (f"export ROS_DOMAIN_ID={domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST\n"
+            "unset ROS_LOCALHOST_ONLY\n")
+
+
+def _hold_while_alive(claim: DomainClaim, shell_pid: int, poll_s: float = 2.0) -> None:
+    """In a detached child: keep ``claim`` until the process ``shell_pid`` is gone."""
+    if os.fork() != 0:
+        return
+    os.setsid()
+    devnull = os.open(os.devnull, os.O_RDWR)
+    for fd in (0, 1, 2):
+        os.dup2(devnull, fd)
+    try:
+        while True:
+            os.kill(shell_pid, 0)
+            time.sleep(poll_s)
+    except OSError:
+        os._exit(0)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``iapf_env``: print the exports of an isolated ROS domain for ``eval`` in a shell."""
+    parser = argparse.ArgumentParser(prog="iapf_env", description="Print the environment that isolates nodes "
+                                     "started by hand as launch_graph isolates its graph: eval \"$(iapf_env)\"")
+    parser.add_argument("--domain-id", type=int, default=None,
+                        help="use this domain (default: one no launcher or test holds, claimed while the shell "
+                             "that runs iapf_env lives)")
+    args = parser.parse_args(argv)
+    if args.domain_id is None:
+        claim = DomainClaim()
+        _hold_while_alive(claim, os.getppid())
+        domain_id = claim.domain_id
+    else:
+        domain_id = args.domain_id
+    try:
+        sys.stdout.write(shell_exports(domain_id))
+    except ValueError as error:
+        print(f"iapf_env: error: {error}", file=sys.stderr)
+        return 2
+    return 0
