@@ -22,20 +22,6 @@ from iapf_common.paths import config_dir
 pytestmark = pytest.mark.integration
 
 BIN = Path(sys.executable).parent
-SHORT_RUN = """
-name: short_run
-description: a 6 m run past one post
-timeout_s: 60.0
-planner_overrides: {robot_speed_mps: 0.5}
-robot: {start: [1.0, 3.0, 0.0], radius_m: 0.5}
-world:
-  bounds: {x_m: [0.0, 10.0], y_m: [0.0, 6.0]}
-  static_obstacles:
-    - {type: circle, center: [4.0, 2.2], radius_m: 0.3}
-  goal: {position: [7.0, 3.0]}
-"""
-
-
 def command(*args, cwd, timeout_s=120, env=None):
     return subprocess.run([str(BIN / args[0]), *args[1:]], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout_s, env=env)
@@ -51,11 +37,11 @@ def assert_one_line_error(result, code, *fragments):
 
 
 @pytest.fixture
-def scenarios(tmp_path):
+def scenarios(tmp_path, short_run):
     """Scenario files: the short run, one with a key typo, one starting inside the post, one whose goal is."""
-    files = {"short": SHORT_RUN, "typo": SHORT_RUN.replace("timeout_s:", "timeout:"),
-             "inside": SHORT_RUN.replace("start: [1.0, 3.0, 0.0]", "start: [4.0, 2.4, 0.0]"),
-             "goal_inside": SHORT_RUN.replace("{type: circle, center: [4.0, 2.2], radius_m: 0.3}",
+    files = {"short": short_run, "typo": short_run.replace("timeout_s:", "timeout:"),
+             "inside": short_run.replace("start: [1.0, 3.0, 0.0]", "start: [4.0, 2.4, 0.0]"),
+             "goal_inside": short_run.replace("{type: circle, center: [4.0, 2.2], radius_m: 0.3}",
                                               "{type: circle, center: [7.0, 3.0], radius_m: 0.4}")}
     for name, text in files.items():
         (tmp_path / f"{name}.yaml").write_text(text)

@@ -11,23 +11,9 @@ from iapf_bringup.launch_graph import run
 
 pytestmark = pytest.mark.integration
 
-SHORT_RUN = """
-name: short_run
-description: a 6 m run past one post, for the process-graph test
-timeout_s: 60.0
-planner_overrides: {robot_speed_mps: 0.5}
-robot: {start: [1.0, 3.0, 0.0], radius_m: 0.5}
-world:
-  bounds: {x_m: [0.0, 10.0], y_m: [0.0, 6.0]}
-  static_obstacles:
-    - {type: circle, center: [4.0, 2.2], radius_m: 0.3}
-  goal: {position: [7.0, 3.0]}
-"""
-
-
-def test_process_graph_reaches_the_goal_records_a_readable_bag_and_a_live_rerun_trace(tmp_path):
+def test_process_graph_reaches_the_goal_records_a_readable_bag_and_a_live_rerun_trace(tmp_path, short_run):
     scenario = tmp_path / "short_run.yaml"
-    scenario.write_text(SHORT_RUN)
+    scenario.write_text(short_run)
     log = io.StringIO()
     # At real time, so the recorder (topic discovery every 0.5 s wall) has every topic from the first seconds.
     summary = run(str(scenario), "iapf", record_dir=str(tmp_path / "bags"), bag_name="run", real_time_factor=1.0,

@@ -195,7 +195,11 @@ def replay_into_planner(ros_context, executor, bag_dir: Path, planner_overrides:
         for node in (planner, listener, player_node):
             executor.remove_node(node)
             node.destroy_node()
-    assert not report.truncated and len(twists) == len(statuses)
+    assert not report.truncated
+    if lockstep:
+        assert len(twists) == len(statuses)
+    else:  # a step still in flight when a looped replay was stopped: its twist may have come, its status not
+        del twists[len(statuses):]
     commands = [(stamp_ns(status.header.stamp), twist.linear.x, twist.angular.z)
                 for twist, status in zip(twists, statuses)]
     return commands, [mode_of(status) for status in statuses], statuses

@@ -2,7 +2,7 @@
 
 sim_world's lockstep (sim_world.lockstep) makes every node compute on exactly the data of each step, so how
 the processes are scheduled no longer leaks into the outcome: both runs end the same way at the same sim
-time, and the robot's ground truth is the same at every step (compared to 1e-9 m: float noise; measured
+time, and the robot's true pose is the same at every step (compared to 1e-9 m: float noise; measured
 identical). A run that had a lockstep miss (a sample that reached the planner after its step) would say so
 in its summary; none may occur here.
 """
@@ -16,31 +16,20 @@ from iapf_bringup.launch_graph import run
 
 pytestmark = [pytest.mark.ros, pytest.mark.integration]
 
-# A pedestrian crossing the path and a post: the planner's moving-obstacle terms and the tracker take part.
-CROSSING = """
-name: crossing_run
-description: a 7 m run past a post with a pedestrian crossing, for the reproducibility tests
-timeout_s: 60.0
-planner_overrides: {robot_speed_mps: 0.5}
-robot: {start: [1.0, 3.0, 0.0], radius_m: 0.5}
-world:
-  bounds: {x_m: [0.0, 10.0], y_m: [0.0, 6.0]}
-  static_obstacles:
-    - {type: circle, center: [4.0, 2.2], radius_m: 0.3}
-  moving_obstacles:
+# The short run with a pedestrian crossing the path: the planner's moving-obstacle terms and the tracker take part.
+PEDESTRIAN = """  moving_obstacles:
     - name: pedestrian
       radius_m: 0.3
-      position: [6.0, 5.5]
-      motion: {type: back_and_forth, to: [6.0, 0.5], speed_mps: 0.3}
-  goal: {position: [8.0, 3.0]}
+      position: [5.5, 5.5]
+      motion: {type: back_and_forth, to: [5.5, 0.5], speed_mps: 0.3}
 """
 SUMMARY_KEYS = ("outcome", "sim_time_s", "path_length_m", "min_clearance_m", "collision_steps", "final_pose")
 
 
 @pytest.fixture
-def scenario(tmp_path):
+def scenario(tmp_path, short_run):
     path = tmp_path / "crossing_run.yaml"
-    path.write_text(CROSSING)
+    path.write_text(short_run.replace("  goal:", PEDESTRIAN + "  goal:"))
     return str(path)
 
 

@@ -33,7 +33,7 @@ import numpy as np
 import yaml
 from mcap_ros2._dynamic import generate_dynamic
 
-from iapf_common.cli import EXIT_DATA, EXIT_OK, UsageError, run_command
+from iapf_common.cli import EXIT_DATA, EXIT_OK, UsageError, name_value, run_command
 from iapf_common.parameters import ParameterError, load_ros_params_file, validate
 from iapf_common.paths import config_file
 from iapf_bringup.bag_reader import BagReadError, iter_bag
@@ -217,19 +217,12 @@ def _s(t_ns: Optional[int]) -> str:
     return "none" if t_ns is None else f"{t_ns * 1e-9:.3f} s"
 
 
-def _override(text: str) -> tuple[str, Any]:
-    name, separator, value = text.partition("=")
-    if not separator or not name:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    return name, yaml.safe_load(value)
-
-
 def _main(argv: Optional[Sequence[str]]) -> int:
     parser = argparse.ArgumentParser(prog="bag_replan", description=__doc__.split("\n\n")[0])
     parser.add_argument("bag", help="bag directory or .mcap file")
     parser.add_argument("--params-file", type=Path, default=None,
                         help="a ROS params file with an iapf_planner section, over the defaults above")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=_override,
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=name_value,
                         help="planner parameter override (YAML value), e.g. --set robot_speed_mps=0.5")
     parser.add_argument("--json", type=Path, default=None, metavar="FILE",
                         help="also write every step (time, recorded and re-run twist, stale topics) as JSON")

@@ -35,9 +35,8 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
-import yaml
 
-from iapf_common.cli import UsageError, run_command, writable_dir
+from iapf_common.cli import UsageError, name_value, run_command, writable_dir
 from iapf_common.paths import config_file
 from iapf_common.suggest import did_you_mean
 from sim_world.metrics import episode_metrics
@@ -293,13 +292,6 @@ def write_docs(markdown: str, out_dir: Path, docs_dir: Path, names: Sequence[str
                                          + gallery + "\n")
 
 
-def _override(text: str) -> tuple[str, Any]:
-    name, separator, value = text.partition("=")
-    if not separator or not name:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    return name, yaml.safe_load(value)
-
-
 def _main(argv: Optional[Sequence[str]]) -> int:
     parser = argparse.ArgumentParser(prog="evaluate", description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenarios", nargs="*", default=list(DEFAULT_SCENARIOS),
@@ -312,7 +304,7 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     parser.add_argument("--jobs", type=int, default=1, choices=(1, 2), help="worker processes")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     parser.add_argument("--docs", action="store_true", help="also regenerate docs/results.md and docs/img/")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=_override,
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=name_value,
                         help="planner parameter override (YAML value), e.g. --set distance_factor=power")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)

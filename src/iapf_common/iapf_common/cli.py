@@ -69,6 +69,18 @@ def command_main(prog: str, main: Callable[[Optional[Sequence[str]]], int],
     return entry
 
 
+def name_value(text: str) -> tuple[str, Any]:
+    """An argparse ``type`` for ``NAME=VALUE`` with a YAML value (``--set robot_speed_mps=0.5``)."""
+    import argparse
+
+    import yaml
+
+    name, separator, value = text.partition("=")
+    if not separator or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    return name, yaml.safe_load(value)
+
+
 def writable_file(path: str | Path, what: str = "output") -> Path:
     """``path`` once its directory exists (created) and a file can be created there; UsageError otherwise.
 

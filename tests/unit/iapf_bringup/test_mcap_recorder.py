@@ -268,8 +268,8 @@ def test_a_killed_recording_is_recovered_into_a_closed_bag(crashed_bag, tmp_path
     notes = []
     assert [m.log_time_ns for m in iter_bag(tmp_path / "recovered", truncated=notes)] == \
         [m.log_time_ns for m in source] and notes == []
-    assert recover_run([str(bag_dir), "-o", str(tmp_path / "recovered")]) == 1
-    assert "already exists" in capsys.readouterr().err
+    assert recover_run([str(bag_dir), "-o", str(tmp_path / "recovered")]) == 2  # an existing output: bad input
+    assert "exists (a bag is never overwritten)" in capsys.readouterr().err
 
 
 def test_a_killed_recording_converts_to_rrd_with_a_warning(crashed_bag, tmp_path, capsys):
