@@ -8,8 +8,10 @@ are scheduled:
 1. **sensing**: sim_world has published the world at ``t`` (``/sim/ground_truth``, ``/odom``, ``/goal_pose``)
    but not yet the clock. Each simulated sensor samples the world on that ground truth if a sample is due
    (:class:`iapf_common.schedule.PeriodicSchedule`), publishes it, and reports the tick on
-   ``/sim/sensor_ticks`` with the topics it published. The clock of ``t`` goes out when every sensor has
-   reported ``t``, so the sensor data of ``t`` were all published before the clock reached ``t``.
+   ``/sim/sensor_ticks`` with the topics it published and its period. The clock of ``t`` goes out when every
+   sensor with a sample due at ``t`` (counted as the sensor counts) has reported ``t``, so the sensor data of
+   ``t`` were all published before the clock reached ``t``; at a step where no sample is due it goes out at
+   once.
 2. **planning**: the clock of ``t`` is out. If the planner steps at ``t`` (a control instant, or a sample on
    a ``step_topics`` topic such as ``/scan`` came at ``t``) the next step waits for its ``/iapf/status``
    stamped ``t`` and a drive command; the status lists the stamps of the inputs it stepped on, and a stamp
@@ -41,12 +43,14 @@ recorder (0.5 s), so a recording holds the run from its first step."""
 @dataclass(frozen=True)
 class SensorTick:
     """A sensor's report of one sim step: it sampled (or had nothing due at) the ground truth of ``t_ns``,
-    published ``published`` topics, and its publishers are matched with ``subscribers[topic]`` readers."""
+    published ``published`` topics, its publishers are matched with ``subscribers[topic]`` readers, and it
+    samples every ``period_ns`` (None: not said)."""
 
     node: str
     t_ns: int
     published: tuple[str, ...] = ()
     subscribers: Mapping[str, int] = field(default_factory=dict)
+    period_ns: Optional[int] = None
 
 
 class LockstepPacer:
@@ -66,6 +70,8 @@ class LockstepPacer:
         self.notes: list[str] = []
         self._wait_started_s: Optional[float] = None
         self._reported: dict[str, int] = {}          # sensor node -> latest reported t_ns (-1: never)
+        self._schedules: dict[str, PeriodicSchedule] = {}  # sensor node -> its sampling instants, as it counts them
+        self._due: set[str] = set()                  # sensors with a sample due at the current step
         self._subscribers: dict[str, Mapping[str, int]] = {}
         self._ignored: set[str] = set()              # timed out: not waited for until they report again
         self._published: dict[str, int] = {}         # topic -> latest stamp published (sim_world's and sensors')
@@ -83,6 +89,9 @@ class LockstepPacer:
 
     def sensor_tick(self, tick: SensorTick) -> None:
         node = tick.node.strip("/")
+        if tick.period_ns and node not in self._schedules:
+            self._schedules[node] = schedule = PeriodicSchedule(tick.period_ns * 1e-9)
+            schedule.due(tick.t_ns)  # where the sensor's own count stands after this step
         self._reported[node] = max(self._reported.get(node, -1), tick.t_ns)
         self._subscribers[node] = dict(tick.subscribers)
         self._ignored.discard(node)
@@ -92,8 +101,11 @@ class LockstepPacer:
             self._tick_topics.update(tick.published)
 
     def world_published(self, t_ns: int, topics: Iterable[str], wall_s: float) -> None:
-        """sim_world stepped to ``t_ns`` and published ``topics`` (not the clock): the sensing wait begins."""
+        """sim_world stepped to ``t_ns`` and published ``topics`` (not the clock): the sensing wait begins, for
+        the sensors with a sample due now (and those whose period is not known yet)."""
         self.t_ns, self.phase, self._wait_started_s = t_ns, SENSING, wall_s
+        self._due = {node for node in self._reported
+                     if node not in self._schedules or self._schedules[node].due(t_ns)}
         self._tick_topics = set(topics)
         for topic in self._tick_topics:
             self._published[topic] = t_ns
@@ -154,7 +166,7 @@ class LockstepPacer:
         if self.phase != SENSING:
             return False
         lagging = sorted(node for node, t_ns in self._reported.items()
-                         if t_ns < self.t_ns and node not in self._ignored)
+                         if t_ns < self.t_ns and node in self._due and node not in self._ignored)
         if lagging and not self._timed_out(wall_s):
             return False
         if lagging:

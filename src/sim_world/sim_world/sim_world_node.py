@@ -117,8 +117,10 @@ def sensor_tick(message: DiagnosticArray) -> SensorTick | None:
         topic, _, count = item.rpartition("=")
         if topic and count.isdigit():
             subscribers[topic] = int(count)
+    period = values.get("period_ns", "")
     return SensorTick(message.status[0].name, stamp_ns(message.header.stamp),
-                      tuple(values.get("published", "").split()), subscribers)
+                      tuple(values.get("published", "").split()), subscribers,
+                      int(period) if period.isdigit() else None)
 
 
 def _fqn(name: str, namespace: str) -> str:

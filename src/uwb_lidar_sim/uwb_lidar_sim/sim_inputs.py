@@ -12,8 +12,8 @@ Sensor simulators may read ground truth (the planner never does). :class:`Sensor
   (a ground truth with a non-finite pose or twist gives no sample of the robot, with a warning);
 * reports every step it processed on ``/sim/sensor_ticks`` (diagnostic_msgs/DiagnosticArray, header stamp =
   the step; status name = the node; values ``published`` = the topics published at the step and
-  ``subscribers`` = ``topic=count`` of readers matched with each sample publisher), which sim_world's lockstep
-  waits for (:mod:`sim_world.lockstep`).
+  ``subscribers`` = ``topic=count`` of readers matched with each sample publisher, ``period_ns`` = the
+  sampling period), which sim_world's lockstep waits for at the steps a sample is due (:mod:`sim_world.lockstep`).
 """
 from __future__ import annotations
 
@@ -119,7 +119,8 @@ class SensorDriver:
         subscribers = " ".join(f"{p.topic_name}={p.get_subscription_count()}" for p in self._publishers)
         status = DiagnosticStatus(name=self._node.get_fully_qualified_name(), hardware_id="sim_sensor", values=[
             KeyValue(key="published", value=" ".join(sorted(set(published)))),
-            KeyValue(key="subscribers", value=subscribers)])
+            KeyValue(key="subscribers", value=subscribers),
+            KeyValue(key="period_ns", value=str(self._schedule.period_ns))])
         report = DiagnosticArray(status=[status])
         report.header.stamp = stamp
         self._ticks.publish(report)

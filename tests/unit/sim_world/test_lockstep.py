@@ -55,6 +55,26 @@ def test_the_clock_of_a_step_waits_for_every_sensor_to_report_it():
     assert pacer.clock_due(10.2) and not pacer.notes
 
 
+def test_at_a_step_without_a_sample_due_the_clock_goes_out_at_once():
+    """A sensor that says its period is waited for only at the steps it samples (counted as it counts)."""
+    pacer = LockstepPacer(0.1, 2.0, start_nodes=[], start_settle_s=0.0)
+    pacer.sensor_nodes(["/lidar"])
+    pacer.sensor_tick(SensorTick("/lidar", 0, (), {}, period_ns=166_666_666))  # 6 Hz
+    assert pacer.start_due([], True, {}, 0.0)
+    waited = []
+    for step in range(1, 21):
+        pacer.world_published(step * STEP_NS, ["/odom"], wall_s=0.0)
+        if not pacer.clock_due(0.0):
+            waited.append(step * STEP_NS)
+            pacer.sensor_tick(SensorTick("/lidar", step * STEP_NS, ("/scan",), {}, 166_666_666))
+            assert pacer.clock_due(0.0)
+        pacer.clock_published(0.0)
+        pacer.planner_status(step * STEP_NS, {})
+        pacer.drive_command()
+        assert pacer.step_due(0.0)
+    assert waited == [200_000_000, 350_000_000, 500_000_000, 700_000_000, 850_000_000, 1_000_000_000]
+
+
 def test_a_silent_sensor_is_waited_for_until_the_timeout_then_not_until_it_reports_again():
     pacer = started(timeout_s=2.0)
     pacer.world_published(STEP_NS, ["/odom"], wall_s=10.0)
