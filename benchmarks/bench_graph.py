@@ -8,8 +8,11 @@
    until the planner's first step sim_world runs at real time, so start-up weighs on a short episode).
 3. Latency: the process graph paced at real time (real_time_factor 1); a probe node on the same ROS domain
    takes the wall time of each /scan it receives and of the first /iapf/status whose ``scan_stamp_s`` is that
-   scan's stamp (the planner steps at once on a scan and publishes the Twist just before that status, so this
-   bounds the scan-to-Twist latency from above), reported as a fraction of the scan period.
+   scan's stamp (the planner publishes the Twist just before that status, so this bounds the scan-to-Twist
+   latency from above), reported as a fraction of the scan period. Without the lockstep the scan reaches the
+   planner after its clock tick and is stepped at once (the planner's own reaction, as on a robot); with it
+   the planner steps at the tick sim_world publishes once every sensor has reported the step (the lockstep's
+   round trip; sim time does not move meanwhile).
 Real-time factor = simulated seconds / wall seconds of the episode (start-up excluded for in-process).
 """
 from __future__ import annotations
@@ -71,7 +74,8 @@ class GraphProbe(Node):
         self.scan_period_s = message.scan_time
 
 
-def probed_process_run(scenario: str, domain_id: int, real_time_factor: float) -> tuple[GraphProbe, dict]:
+def probed_process_run(scenario: str, domain_id: int, real_time_factor: float,
+                       sim_overrides: dict | None = None) -> tuple[GraphProbe, dict]:
     """The process graph of ``scenario`` with a :class:`GraphProbe` on its domain; the probe and the summary."""
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -89,7 +93,7 @@ def probed_process_run(scenario: str, domain_id: int, real_time_factor: float) -
     thread.start()
     try:
         summary = launch_graph.run(scenario, record_dir=None, real_time_factor=real_time_factor, wall_timeout_s=900,
-                                   sink=open(os.devnull, "w"), domain_id=domain_id)
+                                   sink=open(os.devnull, "w"), domain_id=domain_id, sim_overrides=sim_overrides)
     finally:
         spinning.clear()
         thread.join()
@@ -118,12 +122,14 @@ def main() -> None:
           f"from the planner's first step to its last {probe.run_real_time_factor():.1f}x "
           f"(outcome {summary['outcome']})")
 
-    probe, summary = probed_process_run(args.latency_scenario, claim.domain_id, real_time_factor=1.0)
-    latencies, scan_period_s = np.array(probe.latencies_s), probe.scan_period_s
-    print(f"scan-to-Twist latency, process graph at real time, {args.latency_scenario} ({len(latencies)} scans): "
-          f"median {np.median(latencies) * 1e3:.2f} ms, p95 {np.percentile(latencies, 95) * 1e3:.2f} ms "
-          f"= {np.median(latencies) / scan_period_s:.1%} / {np.percentile(latencies, 95) / scan_period_s:.1%} "
-          f"of the {scan_period_s * 1e3:.0f} ms scan period")
+    for lockstep in (False, True):
+        probe, summary = probed_process_run(args.latency_scenario, claim.domain_id, real_time_factor=1.0,
+                                            sim_overrides={"lockstep": lockstep})
+        latencies, scan_period_s = np.array(probe.latencies_s), probe.scan_period_s
+        print(f"scan-to-Twist latency, process graph at real time, lockstep {'on' if lockstep else 'off'}, "
+              f"{args.latency_scenario} ({len(latencies)} scans): median {np.median(latencies) * 1e3:.2f} ms, "
+              f"p95 {np.percentile(latencies, 95) * 1e3:.2f} ms = {np.median(latencies) / scan_period_s:.1%} / "
+              f"{np.percentile(latencies, 95) / scan_period_s:.1%} of the {scan_period_s * 1e3:.0f} ms scan period")
     claim.release()
 
 

@@ -26,7 +26,7 @@ import threading
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 from iapf_common.cli import (EXIT_GOAL_FAILED, EXIT_GOAL_NOT_REACHED, EXIT_NODE_FAILED, EXIT_OK, EXIT_USAGE,
                              UsageError, run_command, writable_dir, writable_file)
@@ -36,6 +36,7 @@ from iapf_common.params_files import check_graph_sections
 from iapf_common.paths import config_file
 from iapf_common.suggest import did_you_mean
 from iapf_bringup.graph import NodeLaunch, graph
+from iapf_bringup.graph_probe import GroundTruthProbe, TruthSample
 from iapf_bringup.headless import grid_overrides, load_config
 from iapf_bringup.recorder import default_bag_name
 from sim_world.params import SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
@@ -215,21 +216,19 @@ class GraphSupervisor:
 
 
 class Progress:
-    """Sim time and the true distance to the goal on a progress bar (tqdm on stderr; off for a non-tty or
-    ``enabled=False``), read from ``/sim/ground_truth`` by a probe node on the run's domain."""
+    """Sim time and the true distance to the goal on a progress bar (tqdm on ``file``, stderr by default; off
+    for a non-tty or ``enabled=False``); ``latest()`` gives the newest ground-truth sample (or None)."""
 
-    def __init__(self, scenario: Scenario, domain_id: int, enabled: Optional[bool]):
+    def __init__(self, scenario: Scenario, latest: Callable[[], Optional[TruthSample]], enabled: Optional[bool],
+                 file=None):
         from tqdm import tqdm
 
-        self.bar = tqdm(total=round(scenario.timeout_s), unit="sim s", desc="episode", file=sys.stderr,
-                        disable=(not sys.stderr.isatty()) if enabled is None else not enabled,
+        file = file or sys.stderr
+        self.bar = tqdm(total=round(scenario.timeout_s), unit="sim s", desc="episode", file=file,
+                        disable=(not file.isatty()) if enabled is None else not enabled,
                         bar_format="{desc}: {n:.1f}/{total} sim s |{bar}| {postfix} [{elapsed}]")
         self.world = scenario.world
-        self.probe = None
-        if not self.bar.disable:
-            from iapf_bringup.graph_probe import GroundTruthProbe
-
-            self.probe = GroundTruthProbe(domain_id)
+        self.latest = latest
 
     def write(self, text: str) -> None:
         """A line of node output, above the bar."""
@@ -242,7 +241,7 @@ class Progress:
         sys.stdout.flush()
 
     def update(self) -> None:
-        latest = None if self.probe is None else self.probe.observation.latest
+        latest = self.latest()
         if latest is None:
             return
         goal_x, goal_y = self.world.goal_position(latest.t_s)
@@ -251,8 +250,6 @@ class Progress:
 
     def close(self) -> None:
         self.bar.close()
-        if self.probe is not None:
-            self.probe.close()
 
 
 def _summary(summary_path: Path, supervision: Supervision, exit_codes: dict[str, int]) -> dict:
@@ -277,7 +274,8 @@ def run(scenario: str, algorithm: str = "iapf", drive: str = "joint_commands", r
         bag_name: str = "", real_time_factor: float = 0.0, wall_timeout_s: float = 600.0, sink=None,
         domain_id: int | None = None, planner_overrides: Mapping[str, Any] | None = None,
         rerun_rrd: str | None = None, respawn: Sequence[str] = (), respawn_delay_s: float = 1.0,
-        params_file: str | None = None, progress: Optional[bool] = False, trajectory: str | None = None) -> dict:
+        params_file: str | None = None, progress: Optional[bool] = False, trajectory: str | None = None,
+        sim_overrides: Mapping[str, Any] | None = None) -> dict:
     """Run one episode of ``scenario`` through the process graph and return sim_world's summary with
     ``node_exit_codes`` and ``exit_code`` (README, "Exit codes").
 
@@ -288,11 +286,12 @@ def run(scenario: str, algorithm: str = "iapf", drive: str = "joint_commands", r
     ``respawn``: nodes restarted ``respawn_delay_s`` after they exit (every other node is required).
     ``params_file``: a params file shared by the graph (each node also reads its own section of it, after its
     config file); a section that matches no node is refused. ``progress``: the progress bar (None: on a tty).
-    ``trajectory``: sim_world writes the true pose at every step there (CSV).
+    ``trajectory``: sim_world writes the true pose at every step there (CSV). ``sim_overrides``: more sim_world
+    values (e.g. ``{"lockstep": False}``).
     """
     overrides = {**load_scenario(resolve_scenario_path(scenario)).planner_overrides, **(planner_overrides or {})}
-    sim_values = {"real_time_factor": real_time_factor, **({"trajectory_path": str(Path(trajectory).resolve())}
-                                                           if trajectory else {})}
+    sim_values = {"real_time_factor": real_time_factor, **(sim_overrides or {}),
+                  **({"trajectory_path": str(Path(trajectory).resolve())} if trajectory else {})}
     loaded = check_inputs(scenario, overrides, sim_values)
     if record_dir is not None:
         bag_name = recording_bag_name(record_dir, bag_name)
@@ -315,7 +314,8 @@ def run(scenario: str, algorithm: str = "iapf", drive: str = "joint_commands", r
 
 def _launch(nodes, loaded: Scenario, summary_path: Path, domain_id: int, wall_timeout_s: float, sink, respawn,
             respawn_delay_s: float, progress: Optional[bool]) -> dict:
-    shown = Progress(loaded, domain_id, progress)
+    probe = GroundTruthProbe(domain_id) if (sys.stderr.isatty() if progress is None else progress) else None
+    shown = Progress(loaded, lambda: probe.observation.latest if probe else None, progress)
     sink = sink or shown
     supervisor = GraphSupervisor(nodes, isolated_environment(domain_id), sink, respawn, respawn_delay_s)
     sink.write(f"launch_graph: {len(nodes)} nodes on ROS_DOMAIN_ID={domain_id}: "
@@ -327,6 +327,8 @@ def _launch(nodes, loaded: Scenario, summary_path: Path, domain_id: int, wall_ti
             sink.write(f"launch_graph: no episode end within {wall_timeout_s} s of wall time\n")
     finally:
         shown.close()
+        if probe is not None:
+            probe.close()
         supervisor.stop()
     exit_codes = supervisor.exit_codes()
     for name, code in exit_codes.items():
