@@ -158,6 +158,24 @@ def test_ctrl_c_stops_the_launch_cleanly_with_exit_code_130(tmp_path, scenarios)
     assert not any(node.is_running() and node.status() != psutil.STATUS_ZOMBIE for node in nodes)
 
 
+def test_ctrl_c_stops_evaluate_and_its_workers_with_one_line_and_exit_code_130(tmp_path):
+    """Ctrl-C in a terminal signals the whole process group: the parent and its workers."""
+    process = subprocess.Popen([str(BIN / "evaluate"), "--jobs", "2", "--no-progress", "--out", str(tmp_path / "out")],
+                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    evaluate = psutil.Process(process.pid)
+    deadline = time.monotonic() + 120
+    while len(evaluate.children(recursive=True)) < 2:  # the worker processes are up: episodes are running
+        assert time.monotonic() < deadline and process.poll() is None, "no workers"
+        time.sleep(0.1)
+    workers = evaluate.children(recursive=True)
+    os.killpg(process.pid, signal.SIGINT)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == 130, (out[-2000:], err[-2000:])
+    assert err.strip().splitlines() == ["evaluate: interrupted"], err
+    assert not any(worker.is_running() and worker.status() != psutil.STATUS_ZOMBIE for worker in workers)
+
+
 def test_a_killed_required_node_is_reported_at_once_and_ends_the_episode_with_exit_code_4(tmp_path, scenarios):
     process, lines, wait_for = start_launch(scenarios["short"], cwd=tmp_path)
     wait_for("mode goal")
