@@ -33,7 +33,8 @@ def test_guided_iapf_reaches_the_goal_without_collision_on_a_near_shortest_path(
     assert guided["outcome"] == "goal_reached" and not guided["collision"], guided
     assert guided["min_clearance_m"] > 0.2
     assert 1.0 <= guided["path_ratio"] <= PATH_RATIO_BOUND, guided
-    assert guided["replans"] >= 1 and 0.0 < guided["guidance_pct"] < 10.0
+    # guidance_pct is wall time: measured by benchmarks/bench_guidance.py, not asserted on a machine that may be busy
+    assert guided["replans"] >= 1 and guided["guidance_pct"] > 0.0
     assert guided["time_s"] < 0.5 * rows["budget_s"]
 
 

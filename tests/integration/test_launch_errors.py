@@ -94,7 +94,8 @@ def test_evaluate_benchmark_suite_and_bag_tools_input_errors_are_one_line_and_ex
     assert_one_line_error(command("evaluate", "--scenarios", "typo_world", cwd=tmp_path, env=env), 2,
                           "timout_s: unknown key (did you mean 'timeout_s'?)")
     assert_one_line_error(command("evaluate", "--scenarios", "u_trap_5_3", "--set", "robot_speed_mp=0.4",
-                                  cwd=tmp_path), 2, "robot_speed_mp: unknown parameter (did you mean 'robot_speed_mps'?)")
+                                  cwd=tmp_path), 2,
+                          "robot_speed_mp: unknown parameter (did you mean 'robot_speed_mps'?)")
     assert_one_line_error(command("evaluate", "--scenarios", "u_trap_5_3", "--out", "/proc/results",
                                   cwd=tmp_path), 2, "--out /proc/results: cannot write there")
     assert_one_line_error(command("benchmark_suite", "--quick", "--docs-dir", "/proc/docs", cwd=tmp_path), 2,

@@ -149,4 +149,5 @@ def test_graph_over_two_hosts_stops_when_the_link_is_cut_and_resumes_when_restor
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     resumed = [s for s in seen.samples if s.t_s > standing.t_s]
     assert max(s.v_mps for s in resumed) > 0.3 and max(s.x_m for s in resumed) > 6.5
-    assert re.search(r"no (planner status|drive command) for the tick at .* stepping on", log.getvalue()), log.getvalue()[-4000:]
+    output = log.getvalue()
+    assert re.search(r"no (planner status|drive command) for the tick at .* stepping on", output), output[-4000:]

@@ -5,9 +5,10 @@ QoS adapted to the offers (reliable / transient local only when every publisher 
 node clock (sim time with ``use_sim_time``). A bag that cannot be created (an existing bag of that name, an
 unwritable directory) makes the node refuse to start (exit code 2), as ``ros2 bag record`` refuses an existing
 output. Write failures later (a full disk) are logged and the data dropped; the node keeps running and exits
-with code 1 when it stops, so the loss is not silent. The bag is closed (summary, ``metadata.yaml``) when the node is destroyed; a recorder killed before
-that leaves files complete up to their last chunk (at most ``chunk_flush_period_s`` of data lost), without
-summary and ``metadata.yaml`` (see :mod:`iapf_bringup.recorder`, :func:`iapf_bringup.bag_reader.recover_bag`).
+with code 1 when it stops, so the loss is not silent. The bag is closed (summary, ``metadata.yaml``) when the
+node is destroyed; a recorder killed before that leaves files complete up to their last chunk (at most
+``chunk_flush_period_s`` of data lost), without summary and ``metadata.yaml`` (see :mod:`iapf_bringup.recorder`,
+:func:`iapf_bringup.bag_reader.recover_bag`).
 """
 from __future__ import annotations
 

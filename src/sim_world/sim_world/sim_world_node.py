@@ -51,7 +51,7 @@ from sim_world.markers import shape_primitives
 from sim_world.odometry import OdometryNoise, WheelOdometry
 from sim_world.params import SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
 from sim_world.runner import episode_outcome
-from sim_world.lockstep import LockstepPacer, SensorTick
+from sim_world.lockstep import START, LockstepPacer, SensorTick
 from sim_world.scenario import ScenarioError, load_document, resolve_scenario_path, scenario_from_mapping
 from sim_world.site_map import site_map
 
@@ -290,7 +290,7 @@ class SimWorldNode(Node):
         pacer.sensor_nodes(_fqn(info.node_name, info.node_namespace)
                            for info in self.get_publishers_info_by_topic(TICKS_TOPIC)
                            if info.node_name != UNKNOWN_NODE)  # an endpoint seen before its node's name
-        if pacer.phase == "start":
+        if pacer.phase == START:
             self._hold_start()
             return
         if pacer.holding_clock:  # /clock subscribers are best effort (rclpy's TimeSource): repeat the tick
