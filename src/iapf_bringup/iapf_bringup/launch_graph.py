@@ -24,7 +24,7 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence
 
@@ -146,9 +146,9 @@ class NodeExit:
 
 @dataclass
 class Supervision:
-    """What the supervision loop saw: exits in order, and the one that ended the run (None: the episode ended)."""
+    """How the supervision loop ended: the exit of a required node (None: sim_world ended the episode), or the
+    wall timeout."""
 
-    exits: list[NodeExit] = field(default_factory=list)
     failure: Optional[NodeExit] = None
     timed_out: bool = False
 
@@ -186,8 +186,7 @@ class GraphSupervisor:
                 if name in self._restart_at or process.poll() is None:
                     continue
                 event = NodeExit(name, process.returncode, time.monotonic() - self._started, name in self.respawn)
-                seen.exits.append(event)
-                if name == "sim_world":
+                if name == "sim_world":  # the episode's end (a non-zero code is reported with the summary)
                     return seen
                 self._report(f"{name} exited ({exit_description(event.code)}) at {event.wall_s:.1f} s"
                              + ("; respawning it" if event.respawned and event.code != EXIT_USAGE else ""))
