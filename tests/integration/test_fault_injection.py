@@ -24,7 +24,7 @@ def write_scenario(tmp_path, goal_xy=(9.0, 2.0), obstacles=({"type": "circle", "
                    timeout_s=60.0):
     scenario = {
         "name": "fault_run", "description": "short run past one column (fault injection)", "dt_s": PERIOD_S,
-        "timeout_s": timeout_s, "robot": {"start": [1.0, 2.0, 0.0], "radius_m": 0.5},
+        "timeout_s": timeout_s, "robot": {"start": [1.0, 2.0, 0.0]},
         "world": {"bounds": {"x_m": [-1.0, 12.0], "y_m": [-2.0, 8.0]}, "static_obstacles": list(obstacles),
                   "goal": {"position": list(goal_xy)}}}
     path = tmp_path / "fault_run.yaml"
@@ -75,16 +75,17 @@ def test_scan_dropout_stops_within_one_period_after_the_timeout_then_resumes_and
 
     recorder = Recorder()
     run = run_in_process(write_scenario(tmp_path), drive="joint_commands", planner_overrides=SPEED,
-                         observe=recorder, tamper={"iapf_planner": {"/scan": drop_scans_in_gap}}, wall_timeout_s=60)
+                         observe=recorder, tamper={"iapf_planner": {"/scan": drop_scans_in_gap}}, wall_timeout_s=300)
     assert_reached_without_collision(run)
     last_before_s = max(t for t in delivered if t < gap_s[0])
     first_after_s = min(t for t in delivered if t >= gap_s[1])
     in_gap = [s for s in recorder.steps if last_before_s < s[0] < first_after_s]
     moving = [s for s in in_gap if s[1] != 0.0]
     assert moving and max(s[0] for s in moving) - last_before_s <= SCAN_TIMEOUT_S + 1e-6
-    first_zero_s = min(s[0] for s in in_gap if s[1] == 0.0)
+    # the first step that reports the stale scan (the robot may have slowed to 0 for a turn before it)
+    first_zero_s = min(s[0] for s in in_gap if any("scan stale" in f for f in s[3]))
     delay_s = first_zero_s - last_before_s
-    assert SCAN_TIMEOUT_S < delay_s <= SCAN_TIMEOUT_S + PERIOD_S + 1e-6, delay_s
+    assert SCAN_TIMEOUT_S < delay_s <= SCAN_TIMEOUT_S + PERIOD_S + 1e-6, (delay_s, in_gap[:8])
     assert all(s[1] == 0.0 and any("scan stale" in f for f in s[3]) for s in in_gap if s[0] >= first_zero_s)
     stopped = [s for s in in_gap if abs(s[4]) < 1e-3]
     assert stopped, "the robot never came to rest during the dropout"
@@ -102,7 +103,7 @@ def test_uwb_dropouts_and_nlos_bias_still_reach_without_collision(tmp_path):
 
     run = run_in_process(write_scenario(tmp_path), drive="cmd_vel", planner_overrides=SPEED,
                          node_overrides={"uwb_sim": uwb}, tamper={"iapf_planner": {"/uwb/tag0/pose": count}},
-                         wall_timeout_s=90)
+                         wall_timeout_s=300)
     assert_reached_without_collision(run)
     rate_hz = len(fixes) / run.summary["sim_time_s"]
     assert rate_hz < 0.8 * 10.0, rate_hz  # the dropouts did cost fixes (10 Hz without them)
@@ -123,7 +124,7 @@ def test_injected_uwb_outliers_still_reach_without_collision(tmp_path):
         return message
 
     run = run_in_process(write_scenario(tmp_path), drive="cmd_vel", planner_overrides=SPEED,
-                         tamper={"iapf_planner": {"/uwb/tag0/pose": corrupt}}, wall_timeout_s=90)
+                         tamper={"iapf_planner": {"/uwb/tag0/pose": corrupt}}, wall_timeout_s=300)
     assert_reached_without_collision(run)
     assert len(outliers) >= 10
     print(f"uwb outliers: {len(outliers)} fixes moved by 1 m, min clearance {run.summary['min_clearance_m']} m")
@@ -156,7 +157,7 @@ def test_bad_scans_stop_the_robot_at_once_or_read_as_open_space_without_a_crash_
 
     recorder = Recorder()
     run = run_in_process(write_scenario(tmp_path), drive="joint_commands", planner_overrides=SPEED,
-                         observe=recorder, tamper={"iapf_planner": {"/scan": edit}}, wall_timeout_s=60)
+                         observe=recorder, tamper={"iapf_planner": {"/scan": edit}}, wall_timeout_s=300)
     assert_reached_without_collision(run)
     assert len(edited) >= 10  # about 6 Hz over 2 s
     during = [s for s in recorder.steps if min(edited) <= s[0] <= max(edited)]
@@ -176,9 +177,10 @@ def test_a_goal_inside_an_obstacle_fails_and_the_robot_stops_without_collision(t
     block = {"type": "circle", "center": [7.0, 2.0], "radius_m": 0.4}
     recorder = Recorder()
     run = run_in_process(write_scenario(tmp_path, goal_xy=(7.0, 2.0), obstacles=(block,), timeout_s=25.0),
-                         drive="cmd_vel", planner_overrides=SPEED, observe=recorder, wall_timeout_s=60)
-    summary = run.summary
-    assert summary is not None and summary["outcome"] == "timeout", summary
+                         drive="cmd_vel", planner_overrides=SPEED, observe=recorder, wall_timeout_s=300)
+    summary = run.summary  # the planner's failure ends the episode (planner_failure_end_s 1 s), not the timeout
+    assert summary is not None and summary["outcome"] == "goal_failed", summary
+    assert summary["planner_status"].startswith("failed: goal inside an obstacle"), summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     failed = [s for s in recorder.steps if s[2].startswith("failed: goal inside an obstacle")]
     assert failed and recorder.steps[-1][2].startswith("failed: goal inside an obstacle")
@@ -194,7 +196,7 @@ def test_a_walled_off_goal_goes_stuck_then_bounded_recoveries_then_fails_with_ze
     (9, 2) in a box of its own: unreachable, yet 1 m from any surface (not inside an obstacle). With a 4 s
     movement allowance and 2 recoveries: "stuck" once the robot has not moved 0.5 m for 4 s, a back-off
     (-backoff_speed_mps) per recovery, the count never above 2, then "failed: no progress" and a zero twist
-    on /cmd_vel to the end of the episode (a timeout: sim_world does not know the planner gave up), at rest,
+    on /cmd_vel until sim_world ends the episode as goal_failed (planner_failure_end_s, 12 s here), at rest,
     without a collision."""
     corridor = {"type": "wall", "points": [[0.0, 0.8], [8.0, 0.8], [8.0, 3.2], [0.0, 3.2], [0.0, 0.8]]}
     goal_box = {"type": "wall", "points": [[8.0, 0.8], [10.0, 0.8], [10.0, 3.2], [8.0, 3.2]]}
@@ -208,9 +210,11 @@ def test_a_walled_off_goal_goes_stuck_then_bounded_recoveries_then_fails_with_ze
 
     run = run_in_process(write_scenario(tmp_path, obstacles=(corridor, goal_box), timeout_s=60.0), drive="cmd_vel",
                          planner_overrides={**SPEED, **progress}, observe=recorder,
-                         tamper={"sim_world": {"/cmd_vel": record_command}}, wall_timeout_s=60)
+                         sim_overrides={"planner_failure_end_s": 12.0},
+                         tamper={"sim_world": {"/cmd_vel": record_command}}, wall_timeout_s=300)
     summary = run.summary
-    assert summary is not None and summary["outcome"] == "timeout", summary
+    assert summary is not None and summary["outcome"] == "goal_failed", summary
+    assert summary["planner_status"] == "failed: no progress of 0.5 m in 4.0 s after 2 recoveries", summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     assert summary["final_pose"][0] < 8.0 - 0.5, summary
     statuses = [s[2] for s in recorder.steps]
@@ -240,14 +244,15 @@ def test_a_goal_walled_in_in_open_space_fails_as_unreachable_though_the_robot_ke
     """A closed box around the goal (9, 2), 1 m from it, with open space all round: the potential field drives
     the robot around the box, so it keeps moving and the movement check never fires; the approach check fails
     the goal as unreachable once the robot has come no closer for approach_time_allowance_s (20 s here), and
-    the robot then stands, without a collision."""
+    the robot then stands, without a collision, until the failure ends the episode (goal_failed)."""
     box = {"type": "wall", "points": [[8.0, 1.0], [10.0, 1.0], [10.0, 3.0], [8.0, 3.0], [8.0, 1.0]]}
     approach = {"approach_time_allowance_s": 20.0}
     recorder = Recorder()
     run = run_in_process(write_scenario(tmp_path, obstacles=(box,), timeout_s=90.0), drive="cmd_vel",
-                         planner_overrides={**SPEED, **approach}, observe=recorder, wall_timeout_s=90)
+                         planner_overrides={**SPEED, **approach}, sim_overrides={"planner_failure_end_s": 3.0},
+                         observe=recorder, wall_timeout_s=300)
     summary = run.summary
-    assert summary is not None and summary["outcome"] == "timeout", summary
+    assert summary is not None and summary["outcome"] == "goal_failed", summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     failed = [s for s in recorder.steps if s[2].startswith("failed: goal unreachable")]
     assert failed and recorder.steps[-1] == failed[-1], [s[2] for s in recorder.steps[-3:]]

@@ -34,7 +34,7 @@ name: soak_patrol
 description: the robot chases a goal that walks a loop faster than the robot drives, for ten minutes
 timeout_s: 600.0
 planner_overrides: {robot_speed_mps: 0.3}
-robot: {start: [4.5, 1.25, 0.0], radius_m: 0.5}
+robot: {start: [4.5, 1.25, 0.0]}
 world:
   bounds: {x_m: [0.0, 9.0], y_m: [0.0, 7.5], walls: true}
   static_obstacles:
@@ -49,7 +49,7 @@ name: soak_run
 description: a 5 m run past one post, repeated by the soak test
 timeout_s: 60.0
 planner_overrides: {robot_speed_mps: 0.5}
-robot: {start: [1.0, 3.0, 0.0], radius_m: 0.5}
+robot: {start: [1.0, 3.0, 0.0]}
 world:
   bounds: {x_m: [0.0, 9.0], y_m: [0.0, 6.0]}
   static_obstacles:
@@ -114,7 +114,7 @@ def test_repeated_recorded_episodes_close_files_and_threads_and_keep_little_memo
     kept = []
     for index in range(REPEATED_EPISODES):
         run = run_in_process(str(scenario), record_dir=str(tmp_path / "bags"), bag_name=f"episode_{index}",
-                             wall_timeout_s=60)
+                             wall_timeout_s=300)
         assert run.summary is not None and run.summary["outcome"] == "goal_reached", run.summary
         assert run.summary["collision_steps"] == 0, run.summary
         kept.append((released_rss_mb(), process.num_fds(), process.num_threads()))

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from iapf_common.params_files import section_matches, sections
 from iapf_common.paths import config_dir
 from iapf_common.robot import robot_file
 from sim_world.scenario import load_scenario, resolve_scenario_path
@@ -26,6 +27,8 @@ class NodeLaunch:
     overrides: Mapping[str, Any] = field(default_factory=dict)
     robot_file: Path | None = None
     """The robot description (``config/robots/<name>.yaml``) every node of the graph is given."""
+    shared_params_file: str | None = None
+    """A params file of the whole graph, read after the node's own (``launch_graph --params-file``)."""
 
     @property
     def params_file(self) -> Path:
@@ -33,13 +36,21 @@ class NodeLaunch:
         return config_dir() / f"{self.name}.yaml"
 
     def ros_args(self) -> list[str]:
-        """The ``--ros-args`` section: the robot description, the node's params file, then ``-p name:=value``
-        for each override."""
-        robot = ["--params-file", str(self.robot_file)] if self.robot_file is not None else []
-        args = ["--ros-args", *robot, "--params-file", str(self.params_file), "-p", "use_sim_time:=true"]
+        """The ``--ros-args`` section: the robot description, the node's params file (and the graph's shared one,
+        when it has a section for the node), then ``-p name:=value`` for each override."""
+        args = ["--ros-args"]
+        if self.robot_file is not None:
+            args += ["--params-file", str(self.robot_file)]
+        args += ["--params-file", str(self.params_file)]
+        if self.shared_params_file is not None and self._reads(Path(self.shared_params_file)):
+            args += ["--params-file", self.shared_params_file]
+        args += ["-p", "use_sim_time:=true"]
         for name, value in self.overrides.items():
             args += ["-p", f"{name}:={_yaml_scalar(value)}"]
         return args
+
+    def _reads(self, params_file: Path) -> bool:
+        return any(section_matches(key, f"/{self.name}") for key in sections(params_file))
 
     def command(self, python: str) -> list[str]:
         """The process command line."""
@@ -103,7 +114,10 @@ def graph(
         nodes.append(NodeLaunch("rerun_bridge", "iapf_bringup.rerun_bridge",
                                 "iapf_bringup.rerun_bridge:RerunBridgeNode", {"rrd_path": rerun_rrd}))
     description = robot_file(robot or load_scenario(resolve_scenario_path(scenario)).robot_description)
-    return [replace(node, robot_file=description) for node in nodes]
+    nodes = [replace(node, robot_file=description) for node in nodes]
+    # The world waits at t = 0 until every other node of the graph is up (sim_world's lockstep start).
+    start_nodes = {"lockstep_start_nodes": [node.name for node in nodes[1:]]}
+    return [replace(nodes[0], overrides={**start_nodes, **nodes[0].overrides}), *nodes[1:]]
 
 
 def names(nodes: Sequence[NodeLaunch]) -> list[str]:

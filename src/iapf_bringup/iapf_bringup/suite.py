@@ -28,8 +28,11 @@ times one planner step at 360 and 1440 obstacle points, the batch throughput wit
 the headless real-time factor), the IK of both legs per control step, and one in-process run of the whole node
 graph (its real-time factor), all in the same run.
 
-Usage: ``benchmark_suite [--quick] [--jobs 2] [--seeds N] [--out results/suite] [--docs-dir docs]``; writes
-``<docs-dir>/benchmarks.md`` and ``<docs-dir>/img/suite_*.png``.
+Usage: ``benchmark_suite [--quick] [--jobs 2] [--seeds N] [--planners ...] [--out results/suite] [--docs-dir
+docs]``; writes ``<docs-dir>/benchmarks.md`` and ``<docs-dir>/img/suite_*.png``. The benchmark families
+(:data:`iapf_bringup.worlds.FAMILIES`: dense clutter, with moving cylinders, crossing traffic):
+``benchmark_suite --families dense crossing_slow [--split training|held_out] [--limit N] [--planners ...]``
+writes ``<docs-dir>/families_<split>.md`` with each collision split by how the robot met the obstacle.
 """
 from __future__ import annotations
 
@@ -39,24 +42,25 @@ import math
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from iapf_common.cli import run_command, writable_dir
 from iapf_common.paths import config_file
 from iapf_planner.dwa import DwaLimits, DwaParams, DwaPlanner
 from iapf_planner.params import default_params
 from iapf_planner.planner import Planner, PlannerInput
 from iapf_planner.progress import GoalApproachChecker
-from sim_world.metrics import barn_score, episode_metrics, optimistic_exploration_length_m, shortest_path_length_m
-from sim_world.random_worlds import (CROSSING_BANDS, DENSE_MOVING_BANDS, corridor_scenario, crossing_scenario,
-                                     crowd_scenario, dead_end_scenario, dense_clutter_scenario,
-                                     dense_moving_scenario, maze_scenario, random_scenario)
-from sim_world.scenario import Scenario, load_scenario
+from sim_world.metrics import (barn_score, contact_kind, episode_metrics, optimistic_exploration_length_m,
+                               shortest_path_length_m)
+from sim_world.scenario import Scenario
+from sim_world.world import World
 
 from iapf_bringup import speed
+from iapf_bringup.batch import parallel_map
+from iapf_bringup.worlds import FAMILIES, family_sets, load_world
 from iapf_bringup.evaluate import ARENA_SCENARIOS, PAPER_SCENARIOS, plot_scenario
 from iapf_bringup.headless import (GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, grid_overrides, load_config,
                                    run_headless)
@@ -65,7 +69,6 @@ PLANNERS = LOCAL_PLANNERS
 STEP_PLANNERS = ("apf", "iapf", "dwa")
 """Local planners timed alone in the speed section (IAPF + guidance steps the IAPF; the guidance's own cost
 is measured in the episodes, column ``guidance_pct``)."""
-RANDOM_SPEED_MPS = 0.5
 GRID_RESOLUTION_M = 0.1
 BUDGET_FACTOR = 3.0
 BUDGET_SLACK_S = 30.0
@@ -75,42 +78,7 @@ SET_LABELS = {"paper": "paper scenarios (Sec. 5)", "arena": "arena + 10 variants
               "clutter": "random clutter", "traps": "random U/C traps", "corridor": "corridors",
               "crowd": "crowds (moving pedestrians)", "maze": "mazes (5 x 5 cells of 3 m)",
               "nested": "nested U/C traps in clutter", "dead_end": "dead-end corridors"}
-_NESTED = {"trap_count": 1, "trap_nesting": 2, "trap_width_m": 3.0, "trap_depth_m": 2.5, "trap_nest_gap_m": 2.0,
-           "clutter_per_100m2": 2.0, "pedestrian_count": 0, "arena_walls": True, "timeout_s": 150.0}
-_GENERATED = {
-    "clutter": lambda seed: random_scenario({"seed": seed, "trap_count": 0, "pedestrian_count": 0,
-                                             "clutter_per_100m2": 6.0, "timeout_s": 150.0}),
-    "trap_u": lambda seed: random_scenario({"seed": seed, "trap_count": 1, "trap_curved": False,
-                                            "clutter_per_100m2": 1.0, "pedestrian_count": 0, "timeout_s": 150.0}),
-    "trap_c": lambda seed: random_scenario({"seed": seed, "trap_count": 1, "trap_curved": True,
-                                            "clutter_per_100m2": 1.0, "pedestrian_count": 0, "timeout_s": 150.0}),
-    "corridor": lambda seed: corridor_scenario({"seed": seed}),
-    "corridor_empty": lambda seed: corridor_scenario({"seed": seed, "bend_count": 0, "clutter_count": 0}),
-    "crowd": lambda seed: crowd_scenario({"seed": seed}),
-    "maze": lambda seed: maze_scenario({"seed": seed}),
-    "nested_u": lambda seed: random_scenario({**_NESTED, "seed": seed, "trap_curved": False}),
-    "nested_c": lambda seed: random_scenario({**_NESTED, "seed": seed, "trap_curved": True}),
-    "dead_end": lambda seed: dead_end_scenario({"seed": seed}),
-    "dense": lambda seed: dense_clutter_scenario({"seed": seed}),
-    "dense_moving": lambda seed: dense_moving_scenario({"seed": seed, **DENSE_MOVING_BANDS["slow"]}),
-    "dense_moving_fast": lambda seed: dense_moving_scenario({"seed": seed, **DENSE_MOVING_BANDS["fast"]}),
-    "crossing_slow": lambda seed: crossing_scenario({"seed": seed, **CROSSING_BANDS["slow"]}),
-    "crossing_fast": lambda seed: crossing_scenario({"seed": seed, **CROSSING_BANDS["fast"]}),
-}
 PLOT_WORLDS = ("u_trap_5_3", "corridor_0", "crowd_0", "trap_c_1", "maze_0", "nested_u_0", "dead_end_0")
-
-
-def load_world(name: str) -> Scenario:
-    """A world by name: a scenario file under config/scenarios/, or ``<generator>_<seed>`` of
-    :data:`_GENERATED` (``clutter``, ``trap_u``, ``trap_c``, ``corridor``, ``corridor_empty``, ``crowd``,
-    ``maze``, ``nested_u``, ``nested_c``, ``dead_end``, ``dense``, ``dense_moving``, ``dense_moving_fast``,
-    ``crossing_slow``, ``crossing_fast``) driven at :data:`RANDOM_SPEED_MPS`."""
-    prefix, _, seed = name.rpartition("_")
-    if prefix in _GENERATED and seed.isdigit():
-        scenario = _GENERATED[prefix](int(seed))
-        return dataclasses.replace(scenario, name=name, planner_overrides={
-            **scenario.planner_overrides, "robot_speed_mps": RANDOM_SPEED_MPS})
-    return load_scenario(config_file(f"scenarios/{name}.yaml"))
 
 
 def suite_sets(seeds: int, quick: bool = False) -> dict[str, list[str]]:
@@ -181,10 +149,12 @@ def longest_no_approach_s(result, approach_m: float) -> float:
 
 
 def summarize_run(set_name: str, name: str, planner: str, run, optimal_s: float,
-                  shortest_m: float = math.nan, explore_m: float = math.nan) -> dict[str, Any]:
+                  shortest_m: float = math.nan, explore_m: float = math.nan,
+                  world: Optional[World] = None) -> dict[str, Any]:
     """One row of a run (see the module docstring for the metrics); ``path_ratio`` (path length over
     ``shortest_m``) and ``explore_ratio`` (over ``explore_m``) of a success only, guidance cost and replans of a
-    guided run only (NaN otherwise)."""
+    guided run only (NaN otherwise); ``contact`` how a collision happened in ``world``
+    (:func:`sim_world.metrics.contact_kind`; empty without a collision or a world)."""
     metrics = episode_metrics(run.result)
     time_s = metrics.time_to_goal_s
     guided = len(run.guidance_times_s) > 0
@@ -207,6 +177,7 @@ def summarize_run(set_name: str, name: str, planner: str, run, optimal_s: float,
         "final_goal_m": float(np.hypot(*(run.result.poses[-1, :2] - run.result.goal_positions[-1]))),
         "no_approach_s": longest_no_approach_s(run.result, run.config.planner["required_approach_m"]),
         "believed_reached": bool(run.modes) and run.modes[-1] == "reached",
+        "contact": contact_kind(run.result, world) if world is not None else "",
     }
 
 
@@ -215,25 +186,8 @@ def _episode(task: tuple[str, str, str, float, float, float, Optional[float]]) -
     scenario = load_world(name)
     overrides = grid_overrides(scenario) if planner in GUIDED_PLANNERS else None
     run = run_headless(scenario, planner, overrides, timeout_s=timeout_s)
-    return summarize_run(set_name, name, planner, run, optimal_s, shortest_m, explore_m), run.result.poses
-
-
-def _map(function: Callable, tasks: list, jobs: int, progress: bool, label: str) -> list:
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(tasks), desc=label, unit="ep", disable=not progress, file=sys.stderr)
-    outputs = []
-    if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for output in pool.map(function, tasks):
-                outputs.append(output)
-                bar.update()
-    else:
-        for task in tasks:
-            outputs.append(function(task))
-            bar.update()
-    bar.close()
-    return outputs
+    return (summarize_run(set_name, name, planner, run, optimal_s, shortest_m, explore_m, scenario.world),
+            run.result.poses)
 
 
 @dataclasses.dataclass
@@ -252,7 +206,7 @@ def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = PLANNERS, jo
     overrides it)."""
     started = time.perf_counter()
     worlds = [(set_name, name) for set_name, names in sets.items() for name in names]
-    references = _map(_references, [name for _, name in worlds], jobs, progress, "references")
+    references = parallel_map(_references, [name for _, name in worlds], jobs, progress, "references")
     tasks, unsolvable = [], {}
     for (set_name, name), (shortest_m, optimal_s, explore_m) in zip(worlds, references):
         if math.isinf(optimal_s):
@@ -260,7 +214,7 @@ def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = PLANNERS, jo
             continue
         budget_s = timeout_s if timeout_s is not None else time_budget_s(load_world(name), shortest_m)
         tasks += [(set_name, name, planner, shortest_m, optimal_s, explore_m, budget_s) for planner in planners]
-    outputs = _map(_episode, tasks, jobs, progress, "suite")
+    outputs = parallel_map(_episode, tasks, jobs, progress, "suite")
     rows = [row for row, _ in outputs]
     tracks = {(row["world"], row["planner"]): poses for row, poses in outputs}
     return SuiteResult(rows, unsolvable, tracks, time.perf_counter() - started)
@@ -340,7 +294,7 @@ def throughput_worlds_per_min(jobs: int, names: Sequence[str] = THROUGHPUT_WORLD
     """Worlds per wall minute: each of ``names`` run for :data:`THROUGHPUT_SIM_S` sim seconds with IAPF."""
     tasks = [("throughput", name, "iapf", math.nan, 1.0, math.nan, THROUGHPUT_SIM_S) for name in names]
     began = time.perf_counter()
-    _map(_episode, tasks, jobs, False, "throughput")
+    parallel_map(_episode, tasks, jobs, False, "throughput")
     return 60.0 * len(names) / (time.perf_counter() - began)
 
 
@@ -357,7 +311,7 @@ RUN_COLUMNS = ("set", "world", "planner", "outcome", "path_length_m", "shortest_
                "explore_ratio", "time_s",
                "optimal_time_s", "min_clearance_m", "oscillations", "jerk_rms_mps3", "command_jerk_rms_mps3", "barn",
                "compute_ms_mean", "guidance_pct", "guidance_ms_max", "replans", "final_goal_m", "no_approach_s",
-               "believed_reached")
+               "believed_reached", "contact")
 
 
 def approach_margin(rows: Sequence[dict[str, Any]]) -> str:
@@ -612,7 +566,66 @@ def write_page(result: SuiteResult, sets: dict[str, list[str]], speed_figures: S
     return page
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+CONTACT_KINDS = ("toward", "away", "stopped", "static")
+
+
+def family_table(rows: Sequence[dict[str, Any]], sets: dict[str, list[str]]) -> str:
+    """Per family and planner: runs, success and collision rates, collisions by how the robot met the obstacle
+    (:func:`sim_world.metrics.contact_kind`), timeouts, mean BARN score, mean path ratio and time of the
+    successes, worst minimum clearance."""
+    lines = ["| family | planner | runs | success % | collision % | contacts toward / away / stopped / static | "
+             "timeout % | BARN mean | path_ratio mean | time_s mean | min clearance worst m |",
+             "|---|---|" + "---|" * 9]
+    for set_name in sets:
+        for planner in PLANNERS:
+            chosen = [row for row in rows if row["set"] == set_name and row["planner"] == planner]
+            if not chosen:
+                continue
+            stats = aggregate(rows, set_name, planner)
+            contacts = " / ".join(str(sum(row["contact"] == kind for row in chosen)) for kind in CONTACT_KINDS)
+            lines.append(f"| {FAMILIES[set_name].label} | {PLANNER_LABELS[planner]} | {stats['runs']} | "
+                         f"{_cell(stats['success_pct'], 1)} | {_cell(stats['collision_pct'], 1)} | {contacts} | "
+                         f"{_cell(stats['timeout_pct'], 1)} | {_cell(stats['barn'], 3)} | "
+                         f"{_cell(stats['path_ratio'])} | {_cell(stats['time_s'])} | "
+                         f"{_cell(stats['min_clearance_worst_m'])} |")
+    return "\n".join(lines)
+
+
+FAMILY_PAGE_HEADER = """# Benchmark families, {split} seeds
+
+Generated by `{command}` (module `iapf_bringup.suite`) in {wall_min:.1f} min wall time on this machine
+(2 shared cores); do not edit by hand. Families and seed splits: `iapf_bringup.worlds.FAMILIES`; defaults are
+chosen on the `training` seeds and reported on the disjoint `held_out` seeds. Each run is the headless closed
+loop (lidar, UWB and odometry in the loop) with the default planner parameters derived from the world's robot
+description; nothing is tuned per world or family. A collision ends a run. Contacts: the robot's velocity at the
+first contact had a component toward the moving obstacle (`toward`), away from it (`away`), the robot was below
+0.05 m/s (`stopped`), or the obstacle hit was static (`static`).
+"""
+
+
+def write_family_page(result: SuiteResult, sets: dict[str, list[str]], split: str, docs_dir: Path,
+                      command: str) -> Path:
+    """``<docs_dir>/families_<split>.md``: the family table and every run."""
+    worlds = sum(len(names) for names in sets.values())
+    unsolvable = "; ".join(f"{s}: {', '.join(n)}" for s, n in result.unsolvable.items()) or "none"
+    text = [FAMILY_PAGE_HEADER.format(split=split, command=command, wall_min=result.wall_s / 60.0),
+            f"{worlds} worlds, {len(result.rows)} runs. Unsolvable worlds (not run): {unsolvable}.\n",
+            family_table(result.rows, sets), "", "## Every run\n", runs_table(result.rows), ""]
+    page = docs_dir / f"families_{split}.md"
+    page.write_text("\n".join(text))
+    return page
+
+
+def _run_families(args, command: str) -> int:
+    sets = family_sets(args.families, args.split, args.limit)
+    result = run_suite(sets, args.planners, args.jobs, not args.no_progress)
+    page = write_family_page(result, sets, args.split, args.docs_dir, command)
+    print(family_table(result.rows, sets))
+    print(f"wrote {page} ({result.wall_s / 60.0:.1f} min)")
+    return 0
+
+
+def _main(argv: Optional[Sequence[str]]) -> int:
     parser = argparse.ArgumentParser(prog="benchmark_suite", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="one world per set (a smoke run)")
     parser.add_argument("--seeds", type=int, default=10, help="worlds per random set (default 10)")
@@ -621,21 +634,38 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--docs-dir", type=Path, default=config_file("iapf_planner.yaml").parents[1] / "docs",
                         help="where benchmarks.md and img/suite_*.png go (default: the repository's docs/)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--families", nargs="+", metavar="FAMILY",
+                        help=f"run these benchmark families instead of the suite ({', '.join(FAMILIES)}); "
+                             "writes <docs-dir>/families_<split>.md")
+    parser.add_argument("--split", default="held_out", help="the families' seed split: training or held_out "
+                                                            "(default held_out)")
+    parser.add_argument("--limit", type=int, default=None, metavar="N", help="the first N worlds of each family")
+    parser.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS,
+                        help="planners to run (default: all)")
     args = parser.parse_args(argv)
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
+    if args.seeds < 1 or (args.limit is not None and args.limit < 1):
+        parser.error("--seeds and --limit must be >= 1")
+    writable_dir(args.out, "--out")  # checked before the hour of runs, not after it
+    writable_dir(args.docs_dir, "--docs-dir")
+    command = "benchmark_suite " + " ".join(sys.argv[1:] if argv is None else argv)
+    if args.families:
+        return _run_families(args, command.strip())
     began = time.perf_counter()
     sets = suite_sets(args.seeds, args.quick)
-    result = run_suite(sets, PLANNERS, args.jobs, not args.no_progress)
+    result = run_suite(sets, args.planners, args.jobs, not args.no_progress)
     figures = measure_speed(args.quick)
     result.wall_s = time.perf_counter() - began
-    command = "benchmark_suite " + " ".join(sys.argv[1:] if argv is None else argv)
     page = write_page(result, sets, figures, args.docs_dir, args.out, command.strip())
     print(summary_table(result, sets))
     print(guidance_section(result.rows, sets))
     print(speed_section(figures))
     print(f"wrote {page} ({result.wall_s / 60.0:.1f} min)")
     return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """The ``benchmark_suite`` command: 0, or one line and 2 for bad input, 130 on Ctrl-C."""
+    return run_command("benchmark_suite", _main, argv)
 
 
 if __name__ == "__main__":

@@ -13,8 +13,9 @@ from typing import Any, Callable, Iterable, Mapping, Optional
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
-from iapf_common.parameters import ParameterError, ParameterSpec, Rule, suggestion, validate
+from iapf_common.parameters import ParameterError, ParameterSpec, Rule, validate
 from iapf_common.robot import SHARED_PREFIXES
+from iapf_common.suggest import did_you_mean
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -49,7 +50,7 @@ def given_values(node: Node, declared: set[str]) -> dict[str, Any]:
                      and not name.startswith(("qos_overrides.", *SHARED_PREFIXES)))
     if unknown:
         raise ParameterError("invalid parameters:\n  " + "\n  ".join(
-            f"{name}: unknown parameter{suggestion(name, declared)}" for name in unknown))
+            f"{name}: unknown parameter{did_you_mean(name, declared)}" for name in unknown))
     return {name: parameter.value for name, parameter in given.items() if name in declared}
 
 

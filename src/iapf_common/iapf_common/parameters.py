@@ -18,13 +18,14 @@ No rclpy import here: this module is used by pure cores and tests too.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, TypeVar
 
 import yaml
+
+from iapf_common.suggest import did_you_mean
 
 Rule = Callable[[Mapping[str, Any]], Optional[str]]
 """A cross-parameter rule: returns a message when the values break it, else None."""
@@ -124,7 +125,7 @@ def validate(
     by_name = {spec.name: spec for spec in specs}
     problems = []
     if not allow_unknown:
-        problems += [f"{name}: unknown parameter{suggestion(name, by_name)}" for name in values
+        problems += [f"{name}: unknown parameter{did_you_mean(name, by_name)}" for name in values
                      if name not in by_name]
     merged: dict[str, Any] = {}
     for name, spec in by_name.items():
@@ -146,12 +147,6 @@ def validate(
     if problems:
         raise ParameterError("invalid parameters:\n  " + "\n  ".join(problems))
     return merged
-
-
-def suggestion(name: str, known: Iterable[str]) -> str:
-    """``" (did you mean 'x'?)"`` for the closest known name, else ``""``."""
-    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _compare(a: str, b: str, holds: Callable[[Any, Any], bool], relation: str, why: str) -> Rule:

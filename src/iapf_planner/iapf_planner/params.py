@@ -18,7 +18,8 @@ from typing import Any, Mapping, Optional
 
 from iapf_common.parameters import (Derivation, ParameterError, at_most, build, greater_than, group,
                                     less_than, load_ros_params_file, parameter, parameter_specs, proportional,
-                                    same_as, suggestion, validate)
+                                    same_as, validate)
+from iapf_common.suggest import did_you_mean
 from iapf_common.paths import config_dir
 from iapf_common.robot import RobotDescription, ROBOT_PREFIX
 
@@ -393,7 +394,7 @@ def profile_values(name: str) -> dict[str, Any]:
         return {}
     if name not in PROFILES:
         raise ParameterError(f"invalid parameters:\n  profile: {name!r} is not one of {list(PROFILES)}"
-                             f"{suggestion(str(name), PROFILES)}")
+                             f"{did_you_mean(str(name), PROFILES)}")
     return load_ros_params_file(config_dir() / "profiles" / f"{name}.yaml", "iapf_planner")
 
 

@@ -201,6 +201,32 @@ class EpisodeMetrics:
     command_jerk_rms_mps3: float
 
 
+CONTACT_STOPPED_MPS = 0.05
+"""Below this speed (m/s) the robot counts as stopped at a contact."""
+
+
+def contact_kind(result: EpisodeResult, world: World) -> str:
+    """How the robot met the obstacle of its first collision (issue 12's split): ``""`` without a collision,
+    ``"static"`` when the nearest obstacle at the contact is static, else ``"stopped"`` (speed below
+    :data:`CONTACT_STOPPED_MPS`), ``"toward"`` (its velocity has a positive component toward the moving
+    obstacle's centre) or ``"away"``."""
+    if not result.collided:
+        return ""
+    index = int(np.argmax(result.clearances_m < 0.0))
+    t_s, pose, v_mps = float(result.times_s[index]), result.poses[index], float(result.body_velocities[index, 0])
+    static_m = float(world.static_geometry.distance(pose[None, :2])[0])
+    moving = [(np.hypot(*(obstacle.motion.position(t_s) - pose[:2])) - obstacle.radius_m, obstacle)
+              for obstacle in world.moving_obstacles]
+    if not moving or static_m <= min(distance for distance, _ in moving):
+        return "static"
+    if abs(v_mps) < CONTACT_STOPPED_MPS:
+        return "stopped"
+    nearest = min(moving, key=lambda item: item[0])[1]
+    offset = nearest.motion.position(t_s) - pose[:2]
+    heading = np.array([math.cos(pose[2]), math.sin(pose[2])])
+    return "toward" if v_mps * float(heading @ offset) > 0.0 else "away"
+
+
 def episode_metrics(result: EpisodeResult,
                     oscillation_threshold_radps: float = DEFAULT_OSCILLATION_THRESHOLD_RADPS) -> EpisodeMetrics:
     """Metrics of a recorded episode (compute time is the controller's time per step; jerk of the actual

@@ -115,3 +115,28 @@ def test_path_length_and_oscillation_on_synthetic_data():
     assert oscillation_count(omega, 0.1) == 3    # signs +,+,-,-,+,+,- among |w| > 0.1
     assert oscillation_count(np.sin(np.linspace(0, 6 * math.pi, 601)), 0.1) == 5
     assert oscillation_count(np.full(10, 0.05), 0.1) == 0
+
+
+def _contact_result(pose, v_mps, clearance_m=-0.01):
+    """A two-instant episode ending in a contact at ``pose`` with forward speed ``v_mps``."""
+    from sim_world.runner import EpisodeResult
+    return EpisodeResult("contact", "collision", np.array([0.0, 1.0]), np.array([pose, pose], float),
+                         np.array([[v_mps, 0.0], [v_mps, 0.0]]), np.zeros((2, 2)), np.array([1.0, clearance_m]),
+                         np.zeros((1, 2)), np.zeros(1), np.zeros(1), int(clearance_m < 0.0), 0.5, 0.2)
+
+
+@pytest.mark.parametrize("pose, v_mps, expected", [((0.0, 0.0, 0.0), 0.5, "toward"),     # walker ahead
+                                                   ((0.0, 0.0, math.pi), 0.5, "away"),  # walker behind
+                                                   ((0.0, 0.0, 0.0), 0.01, "stopped")])
+def test_contact_kind_splits_collisions_by_the_robots_motion(pose, v_mps, expected):
+    from sim_world.metrics import contact_kind
+    from sim_world.motion import LinearMotion
+    from sim_world.world import MovingObstacle
+    walker = MovingObstacle("walker", 0.3, LinearMotion(np.array([0.79, 0.0]), np.zeros(2)))
+    world = World([], [walker], StaticMotion(np.array([9.0, 0.0])), Bounds(-10.0, 10.0, -10.0, 10.0))
+    assert contact_kind(_contact_result(pose, v_mps), world) == expected
+    assert contact_kind(_contact_result(pose, v_mps, clearance_m=0.2), world) == ""   # no collision
+    from sim_world.geometry import Circle
+    wall = World([Circle(np.array([0.0, 0.7]), 0.25)], [walker], StaticMotion(np.array([9.0, 0.0])),
+                 Bounds(-10.0, 10.0, -10.0, 10.0))
+    assert contact_kind(_contact_result(pose, v_mps), wall) == "static"
