@@ -3,7 +3,9 @@
 # (config/robots/<robot>.yaml, given to every node); the parameters shown commented out are derived from it
 # (src/iapf_planner/README.md, 'Parameters from the robot'): uncomment one to set it explicitly.
 # Table 1 of Tang et al. (Sensors 2024) gives rho0_m, k_*, d0_m, n, R0_m, S_m, robot.radius_m,
-# robot_speed_mps, delta_f and delta_p_m; profile 'paper' (config/profiles/paper.yaml) pins them.
+# robot_speed_mps, delta_f and delta_p_m; profile 'paper' (config/profiles/paper.yaml) pins them. A value set
+# here wins over the profile, so the parameters the profile pins are shown commented out as well (with the
+# profile's value): -p profile:=paper then gives the paper's configuration with this file.
 iapf_planner:
   ros__parameters:
     # Where the defaults come from: 'robot' = derived from the robot description (README, 'Parameters from the
@@ -17,46 +19,60 @@ iapf_planner:
     control_period_s: 0.1
     # Minimum safe collision distance S: radius of the safety circle for the virtual target tangents, and the
     # clearance that releases the virtual target (Table 1). [min 0.01, max 20] Derived: 2 x robot.radius_m.
+    # Profile 'paper': 1.0.
     # S_m: 1.0
     # Influence range rho0 of an obstacle's repulsive field (Table 1). [min 0.02, max 40] Derived: 2 x S_m.
+    # Profile 'paper': 2.0.
     # rho0_m: 2.0
     # Detection range R0: only obstacles closer than this are considered (Step 1 of Section 4.3, Table 1). [min
     # 0.03, max 50] Derived: 1.25 x rho0_m.
+    # Profile 'paper': 2.5.
     # R0_m: 2.5
     # Goal distance d0 beyond which the IAPF attraction has constant magnitude (Eqs 9-10, Table 1). [min 0.01, max
     # 100] Derived: rho0_m.
+    # Profile 'paper': 2.0.
     # d0_m: 2.0
     # Attractive gain on position k_ax (Table 1). [min 0, max 1e+06]
-    k_ax: 200.0
+    # Profile 'paper': 200.0.
+    # k_ax: 200.0
     # Attractive gain on relative velocity to a moving goal k_av (Table 1). [min 0, max 1e+06] Derived: 200 x (S_m /
     # 1 m)^1.
+    # Profile 'paper': 200.0.
     # k_av: 200.0
     # Attractive gain on relative acceleration to a moving goal k_aa (Table 1). [min 0, max 1e+06] Derived: 200 x
     # (S_m / 1 m)^1.
+    # Profile 'paper': 200.0.
     # k_aa: 200.0
     # Repulsive gain on position k_rx (Table 1). [min 0, max 1e+07] Derived: 1000 x (S_m / 1 m)^4.
+    # Profile 'paper': 1000.0.
     # k_rx: 1000.0
     # Repulsive gain on the approach speed of a moving obstacle k_rv (Table 1). [min 0, max 1e+07] Derived: 1000 x
     # (S_m / 1 m)^1.
+    # Profile 'paper': 1000.0.
     # k_rv: 1000.0
     # Repulsive gain on the approach acceleration of a moving obstacle k_ra (Table 1). [min 0, max 1e+07] Derived:
     # 1000 x (S_m / 1 m)^1.
+    # Profile 'paper': 1000.0.
     # k_ra: 1000.0
     # Exponent n of the goal-distance factor rho_g^n of the IAPF repulsion (Eq 11, Table 1). [min 0, max 10]
-    n: 2.0
+    # Profile 'paper': 2.0.
+    # n: 2.0
     # Goal-distance factor of the IAPF repulsion: 'power' = the paper's rho_g^n (Eq 11), 'saturated' = (min(rho_g,
     # d0)/d0)^n (classic repulsion beyond d0, vanishing at the goal). [one of power|saturated]
     distance_factor: "saturated"
     # Narrow passages (threat.py): an obstacle beside the path to the attraction target, farther from it than the
     # passage allows (at most S), repels only sideways; an obstacle on the path repels in full. Off = Eq 12 summed
     # over every obstacle (the paper).
-    threat_weighting: true
+    # Profile 'paper': false.
+    # threat_weighting: true
     # Linear speed: 'constant' = the paper's V_rob along the resultant force (times cos of the heading error);
     # 'regulated' = up to robot_speed_mps, slowed by obstacle proximity, curvature and the goal approach (Nav2
     # regulated pure pursuit). [one of constant|regulated]
-    speed_mode: "regulated"
+    # Profile 'paper': "constant".
+    # speed_mode: "regulated"
     # Robot speed V_rob (Table 1): the speed along the resultant force ('constant'), or the cruise speed the
     # regulation starts from ('regulated'). [min 0.01, max 20] Derived: robot.max_speed_mps.
+    # Profile 'paper': 0.2.
     # robot_speed_mps: 1.0
     # Regulated speed: floor of the proximity, curvature and approach regulation (the collision monitor's stopping
     # bound still applies). [min 0, max 20] Derived: 0.1 x robot_speed_mps.
@@ -71,9 +87,11 @@ iapf_planner:
     # goal_approach_decel_mps2: 0.5
     # Eq 17 force threshold, relative: local minimum when |F_att + F_rep| <= delta_f * |F_att| (Table 1). [min 0,
     # max 1]
-    delta_f: 0.02
+    # Profile 'paper': 0.02.
+    # delta_f: 0.02
     # Eq 17 position threshold: local minimum when |P_i - P_(i-2)| <= delta_p (Table 1). [min 0, max 1]
-    delta_p_m: 0.01
+    # Profile 'paper': 0.01.
+    # delta_p_m: 0.01
     # Window (in moving control periods) of the added no-progress test of Eq 17 that catches oscillations longer
     # than two periods. [min 3, max 1000]
     local_minimum_window_steps: 30
@@ -82,6 +100,7 @@ iapf_planner:
     local_minimum_progress_ratio: 0.25
     # Goal reached when the fused robot centre is this close to the goal (leave room inside a mission's tolerance
     # for the pose error: ~0.1-0.25 m under UWB NLOS). [min 0.01, max 5] Derived: 0.1 x S_m.
+    # Profile 'paper': 0.1.
     # goal_tolerance_m: 0.1
     # Goal speed above which the goal counts as moving (|V_g| != 0 in Eq 22). [min 0, max 5]
     goal_moving_speed_mps: 0.02
@@ -89,19 +108,24 @@ iapf_planner:
     obstacle_moving_speed_mps: 0.05
     # Voxel size grouping raw obstacle points into obstacles, so the repulsion does not grow with scan density. [min
     # 0.01, max 5] Derived: 0.5 x S_m.
+    # Profile 'paper': 0.5.
     # obstacle_resolution_m: 0.5
     # Proportional gain from heading error (rad) to turn rate (rad/s). [min 0.01, max 50]
     heading_gain: 2.0
     # Heading error above which the robot turns in place (v = 0). [min 0.05, max 3.14159]
     turn_in_place_rad: 1.0
     # Turn-rate limit of the commanded twist. [min 0.01, max 50] Derived: robot.max_turn_rate_radps.
+    # Profile 'paper': 1.5.
     # max_turn_rate_radps: 2.0
     # Linear acceleration limit of the commanded twist. [min 0.01, max 50] Derived: robot.max_accel_mps2.
+    # Profile 'paper': 1.0.
     # max_linear_accel_mps2: 1.0
     # Linear deceleration limit of the commanded twist (braking). [min 0.01, max 50] Derived: robot.max_decel_mps2.
+    # Profile 'paper': 1.0.
     # max_linear_decel_mps2: 1.0
     # Angular acceleration limit of the commanded twist. [min 0.01, max 500] Derived:
     # robot.max_angular_accel_radps2.
+    # Profile 'paper': 6.0.
     # max_angular_accel_radps2: 4.0
     # Tracker: points closer than this belong to one cluster. [min 0.01, max 5]
     tracker_cluster_distance_m: 0.3
@@ -114,7 +138,8 @@ iapf_planner:
     # Tracker: a cluster moves only once its centroid went one way over this many scans (0 = every matched cluster
     # reports its velocity); static clusters whose visible part changes otherwise read as moving in clutter. [min 0,
     # max 100]
-    tracker_confirm_scans: 4
+    # Profile 'paper': 0.
+    # tracker_confirm_scans: 4
     # Tracker confirmation: net speed over the window at least this. [min 0, max 10]
     tracker_confirm_speed_mps: 0.1
     # Tracker confirmation: net displacement over the window at least this fraction of the path of the centroid.
@@ -122,7 +147,8 @@ iapf_planner:
     tracker_confirm_straightness: 0.6
     # Frame the tracker differences the scan points in: 'odom' (wheel odometry: drifts slowly, never jumps) or 'map'
     # (the fused pose, which every UWB fix corrects: static clusters then seem to move). [one of odom|map]
-    tracking_frame: "odom"
+    # Profile 'paper': "map".
+    # tracking_frame: "odom"
     # Points within this distance of the UWB Tag1 take the tag's velocity and acceleration. [min 0.01, max 5]
     tag_radius_m: 0.5
     # Laser mount in base_link: x (the lidar_sim mount_x_m). [min -5, max 5]
@@ -155,9 +181,11 @@ iapf_planner:
     # Collision monitor: stop zone radius = robot.radius_m + this; v = 0 (turning in place allowed) while the zone
     # holds zone_min_points raw scan points. Also the margin kept by the stopping bound. [min 0, max 2] Derived: 0.1
     # x S_m.
+    # Profile 'paper': 0.1.
     # stop_zone_margin_m: 0.1
     # Collision monitor: slowdown zone radius = robot.radius_m + this; v scaled by slowdown_ratio while the zone
     # holds zone_min_points points. [min 0, max 5] Derived: 0.3 x S_m.
+    # Profile 'paper': 0.3.
     # slowdown_zone_margin_m: 0.3
     # Collision monitor: speed factor inside the slowdown zone. [min 0, max 1]
     slowdown_ratio: 0.5
@@ -169,7 +197,8 @@ iapf_planner:
     zone_min_points: 3
     # Collision monitor: never drive faster than the robot can stop (at robot.max_decel_mps2, after
     # stopping_reaction_time_s) within the free distance ahead along the commanded arc.
-    stopping_bound_enabled: true
+    # Profile 'paper': false.
+    # stopping_bound_enabled: true
     # Stopping bound: time from an obstacle's appearance to the start of braking (scan age + one control period).
     # [min 0, max 5]
     stopping_reaction_time_s: 0.3
@@ -177,11 +206,13 @@ iapf_planner:
     # proportion to the approach speed and acceleration; 'miss' = a push along the miss direction, sideways to the
     # relative velocity, for obstacles on a course closer than S within evasion_horizon_s (fields.py, README 'Moving
     # obstacles'). [one of approach|miss]
-    moving_obstacle_term: "miss"
+    # Profile 'paper': "approach".
+    # moving_obstacle_term: "miss"
     # Safety: when the commanded twist would meet a moving obstacle (tracked or Tag1 scan points moving on at their
     # velocity) within evasion_horizon_s, take the closest twist of the dynamic window that does not, so the robot
     # never stops in a moving obstacle's lane (evasion.py).
-    evasion_enabled: true
+    # Profile 'paper': false.
+    # evasion_enabled: true
     # Evasion: prediction horizon of the time to collision. [min 0.2, max 20]
     evasion_horizon_s: 5.0
     # Evasion: clearance kept from a moving obstacle's predicted points, beyond the body radius. [min 0, max 5]
@@ -197,12 +228,14 @@ iapf_planner:
     progress_checker_enabled: true
     # Progress checker: distance the robot must move from its baseline within movement_time_allowance_s. [min 0.01,
     # max 10] Derived: 0.5 x S_m.
+    # Profile 'paper': 0.5.
     # required_movement_radius_m: 0.5
     # Progress checker: time allowed to move required_movement_radius_m before the robot counts as stuck. [min 0.5,
     # max 600]
     movement_time_allowance_s: 30.0
     # Unreachable-goal check: how much closer than its best distance the robot must come to a goal (that stays
     # within this of where it was) within approach_time_allowance_s. [min 0.01, max 10] Derived: 0.5 x S_m.
+    # Profile 'paper': 0.5.
     # required_approach_m: 0.5
     # Unreachable-goal check: time allowed for an approach of required_approach_m before the goal fails as
     # unreachable (a robot circling a walled-in goal keeps moving, so the movement check alone never fails it). [min
@@ -212,6 +245,7 @@ iapf_planner:
     max_recoveries: 3
     # Recovery: distance driven straight backward when the rear sector is clear (0 = planner reset only). [min 0,
     # max 2] Derived: 0.3 x S_m.
+    # Profile 'paper': 0.3.
     # backoff_distance_m: 0.3
     # Recovery: backward speed. [min 0.01, max 1]
     backoff_speed_mps: 0.1
@@ -230,6 +264,7 @@ iapf_planner:
     # Occupancy grid: extent along y. [min 1, max 500]
     grid_height_m: 35.0
     # Occupancy grid: cell size. [min 0.02, max 1] Derived: 0.1 x S_m.
+    # Profile 'paper': 0.1.
     # grid_resolution_m: 0.1
     # Log-odds added to the cell of a lidar return. [min 0.01, max 10]
     grid_log_odds_hit: 0.85
@@ -249,6 +284,7 @@ iapf_planner:
     guidance_unknown_penalty: 0.2
     # Carrot distance along the global path ahead of the robot's nearest path point. [min 0.05, max 20] Derived: 2 x
     # S_m.
+    # Profile 'paper': 2.0.
     # guidance_lookahead_m: 2.0
     # Replan at least this often. [min 0.1, max 60]
     guidance_replan_period_s: 2.0
@@ -256,9 +292,12 @@ iapf_planner:
     # one. [min 0, max 60]
     guidance_min_replan_interval_s: 0.5
     # Replan when the goal moved this far from the planned one. [min 0.01, max 100] Derived: 0.5 x S_m.
+    # Profile 'paper': 0.5.
     # guidance_goal_shift_m: 0.5
     # Replan when the robot is this far from the path. [min 0.05, max 100] Derived: 1.5 x S_m.
+    # Profile 'paper': 1.5.
     # guidance_path_deviation_m: 1.5
     # A start or goal in a lethal cell is moved to the nearest free cell within this distance. [min 0, max 10]
     # Derived: 0.6 x S_m.
+    # Profile 'paper': 0.6.
     # guidance_snap_distance_m: 0.6

@@ -43,7 +43,7 @@ def test_process_graph_reaches_the_goal_records_a_readable_bag_and_a_live_rerun_
 
 def test_a_node_with_bad_parameters_refuses_to_start_with_exit_code_2(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "iapf_planner.planner_node", "--ros-args", "-p", "S_m:=5.0"],
+        [sys.executable, "-m", "iapf_planner.planner_node", "--ros-args", "-p", "S_m:=5.0", "-p", "rho0_m:=2.0"],
         capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert "refusing to start" in result.stderr and "S_m" in result.stderr

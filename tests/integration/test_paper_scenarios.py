@@ -1,4 +1,5 @@
-"""The paper's Section 5 simulations reproduced headless, lidar/UWB/odometry in the loop (no ROS).
+"""The paper's Section 5 simulations reproduced headless, lidar/UWB/odometry in the loop (no ROS), with the
+planner's ``paper`` profile (Table 1, constant V_rob; the claims are the paper's).
 
 Runs APF and IAPF on the five paper scenarios through iapf_bringup.evaluate (2 worker processes) and checks
 the outcomes we measure. "Entering the safety range S" (Section 5.1) means: the smallest distance from the
@@ -16,12 +17,12 @@ import pytest
 from iapf_bringup.evaluate import PAPER_SCENARIOS, load_named, run_all
 from iapf_bringup.headless import load_config
 
-S_M = load_config(load_named(PAPER_SCENARIOS[0])).planner["S_m"]
+S_M = load_config(load_named(PAPER_SCENARIOS[0]), {"profile": "paper"}).planner["S_m"]
 
 
 @pytest.fixture(scope="module")
 def episodes():
-    rows, tracks = run_all(PAPER_SCENARIOS, jobs=2, progress=False)
+    rows, tracks = run_all(PAPER_SCENARIOS, jobs=2, progress=False, planner_overrides={"profile": "paper"})
     return {(row["scenario"], row["algorithm"]): (row, tracks[(row["scenario"], row["algorithm"])])
             for row in rows}
 

@@ -39,7 +39,6 @@ dt_s: 0.1
 timeout_s: 40.0
 robot:
   start: [0.0, 0.0, 0.0]
-  radius_m: 0.5
 world:
   bounds: {x_m: [-3.0, 10.0], y_m: [-5.0, 5.0]}
   static_obstacles:

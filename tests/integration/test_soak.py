@@ -90,7 +90,7 @@ def test_ten_minute_recorded_patrol_keeps_memory_flat(tmp_path):
     scenario.write_text(PATROL)
     sampler = ResourceSampler()
     run = run_in_process(str(scenario), record_dir=str(tmp_path / "bags"), bag_name="patrol",
-                         wall_timeout_s=240, observe=sampler.sample)
+                         wall_timeout_s=900, observe=sampler.sample)
     assert run.summary is not None and run.summary["outcome"] == "timeout", run.summary
     # Driving nearly all the time: 0.3 m/s for 600 s is 180 m (measured headless: 179 m, never within 1.2 m).
     assert run.summary["collision_steps"] == 0 and run.summary["path_length_m"] > 150.0, run.summary

@@ -36,12 +36,14 @@ class NodeLaunch:
         return config_dir() / f"{self.name}.yaml"
 
     def ros_args(self) -> list[str]:
-        """The ``--ros-args`` section: the robot description, the node's params file (and the graph's shared one,
-        when it has a section for the node), then ``-p name:=value`` for each override."""
-        args = ["--ros-args"]
+        """The ``--ros-args`` section: the node's params file, the robot description, the graph's shared params
+        file (when it has a section for the node), then ``-p name:=value`` for each override.
+
+        The robot description (a ``/**`` section) goes after the node's file: placed first, rcl (Jazzy) lets the
+        node's own file override the ``-p`` values (measured: ``-p scenario:=...`` was lost)."""
+        args = ["--ros-args", "--params-file", str(self.params_file)]
         if self.robot_file is not None:
             args += ["--params-file", str(self.robot_file)]
-        args += ["--params-file", str(self.params_file)]
         if self.shared_params_file is not None and self._reads(Path(self.shared_params_file)):
             args += ["--params-file", self.shared_params_file]
         args += ["-p", "use_sim_time:=true"]

@@ -502,7 +502,10 @@ site map sim_world publishes on `/map`, as Nav2's static layer: `guidance_use_ma
 Burgard, Thrun, "The dynamic window approach to collision avoidance", IEEE RAM 1997; `iapf_planner.dwa`,
 default parameters, the same speed, turn-rate and acceleration limits as APF/IAPF).
 All five see the same seeded worlds with the same sensor noise; only IAPF + guidance + map is given the map.
-Paper and arena scenarios run at their configured speed (0.2 m/s, Table 1), the random sets at 0.5 m/s.
+The planner runs its default profile, every parameter derived from the world's robot description (the
+wheel-foot robot: up to 1 m/s in the paper scenarios, regulated; the arena at its 0.5 m/s, the random sets at
+0.5 m/s). The dense-clutter and crossing-traffic families (`benchmark_suite --families ...`) have their own
+pages: [families_held_out.md](families_held_out.md).
 Time budget per world: its scenario timeout, at least 3 x shortest path / cruise speed + 30 s.
 
 Metrics: `success` = true centre within the goal tolerance before the timeout without collision (a
