@@ -5,7 +5,7 @@ import pytest
 from iapf_common.parameters import ParameterError, load_ros_params_file
 from iapf_common.paths import config_file
 from iapf_common.robot import load_robot_values
-from iapf_planner.params import PLANNER_PARAMETERS, PlannerParams, default_params, planner_values
+from iapf_planner.params import PLANNER_PARAMETERS, PlannerParams, default_params, planner_values, profile_values
 
 TABLE_1 = dict(rho0_m=2.0, k_ax=200.0, k_av=200.0, k_aa=200.0, k_rx=1000.0, k_rv=1000.0, k_ra=1000.0, d0_m=2.0,
                n=2.0, R0_m=2.5, S_m=1.0, robot_radius_m=0.5, robot_speed_mps=0.2, delta_f=0.02, delta_p_m=0.01)
@@ -61,12 +61,17 @@ def test_explicit_values_win_over_the_derivation_and_the_profile():
     assert (values["robot_speed_mps"], values["S_m"], values["rho0_m"]) == (0.5, 0.9, 2.0)
 
 
-def test_yaml_file_sets_the_non_derived_parameters_and_validates():
+def test_yaml_file_sets_the_parameters_neither_derived_nor_pinned_by_the_paper_profile():
+    """A value in the file would win over ``-p profile:=paper``, so the file leaves the profile's parameters
+    (and the derived ones) commented out; with the file, the paper profile still gets its values."""
     values = load_ros_params_file(config_file("iapf_planner.yaml"), "iapf_planner")
+    paper = profile_values("paper")
     independent = {spec.name for spec in PLANNER_PARAMETERS if spec.derived is None
-                   and not spec.name.startswith("robot.")}
+                   and not spec.name.startswith("robot.") and spec.name not in paper}
     assert set(values) == independent
     assert PlannerParams.from_values(planner_values(values)) == default_params()
+    with_paper = planner_values({**values, "profile": "paper"})
+    assert all(with_paper[name] == value for name, value in paper.items())
 
 
 @pytest.mark.parametrize("overrides, message", [
