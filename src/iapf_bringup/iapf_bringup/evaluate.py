@@ -45,7 +45,7 @@ from sim_world.scenario import Scenario, ScenarioError, load_scenario, scenario_
 from sim_world.world import free_space_connected
 
 from iapf_bringup.batch import parallel_map
-from iapf_bringup.worlds import FAMILIES, family_sets, is_generated, load_world
+from iapf_bringup.worlds import FAMILIES, add_split_arguments, family_sets, is_generated, load_world
 from iapf_bringup.headless import (GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, HeadlessRun, grid_overrides,
                                    load_config, run_headless)
 
@@ -305,9 +305,7 @@ def _main(argv: Optional[Sequence[str]]) -> int:
                         help="add N seeded random worlds (seeds 0..N-1), keeping the solvable ones")
     parser.add_argument("--families", nargs="+", default=[], metavar="FAMILY",
                         help=f"add the worlds of these benchmark families ({', '.join(FAMILIES)})")
-    parser.add_argument("--split", default="held_out", help="the families' seed split: training or held_out "
-                                                            "(default held_out)")
-    parser.add_argument("--limit", type=int, default=None, metavar="N", help="the first N worlds of each family")
+    add_split_arguments(parser)
     parser.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), choices=LOCAL_PLANNERS,
                         help="local planners to compare side by side (default: all)")
     parser.add_argument("--jobs", type=int, default=1, choices=(1, 2), help="worker processes")

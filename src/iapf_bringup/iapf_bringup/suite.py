@@ -60,7 +60,7 @@ from sim_world.world import World
 
 from iapf_bringup import speed
 from iapf_bringup.batch import parallel_map
-from iapf_bringup.worlds import FAMILIES, family_sets, load_world
+from iapf_bringup.worlds import FAMILIES, add_split_arguments, family_sets, load_world
 from iapf_bringup.evaluate import ARENA_SCENARIOS, PAPER_SCENARIOS, plot_scenario
 from iapf_bringup.headless import (GUIDED_PLANNERS, LOCAL_PLANNERS, PLANNER_LABELS, grid_overrides, load_config,
                                    run_headless)
@@ -640,9 +640,7 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     parser.add_argument("--families", nargs="+", metavar="FAMILY",
                         help=f"run these benchmark families instead of the suite ({', '.join(FAMILIES)}); "
                              "writes <docs-dir>/families_<split>.md")
-    parser.add_argument("--split", default="held_out", help="the families' seed split: training or held_out "
-                                                            "(default held_out)")
-    parser.add_argument("--limit", type=int, default=None, metavar="N", help="the first N worlds of each family")
+    add_split_arguments(parser)
     parser.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS,
                         help="planners to run (default: all)")
     args = parser.parse_args(argv)

@@ -98,6 +98,13 @@ def load_world(name: str) -> Scenario:
                          f"or <generator>_<seed>, generators: {', '.join(GENERATORS)})") from error
 
 
+def add_split_arguments(parser) -> None:
+    """The ``--split`` and ``--limit`` options of the tools that run :data:`FAMILIES` (argparse ``parser``)."""
+    parser.add_argument("--split", default="held_out", help="the families' seed split: training or held_out "
+                                                            "(default held_out)")
+    parser.add_argument("--limit", type=int, default=None, metavar="N", help="the first N worlds of each family")
+
+
 def family_sets(families: list[str], split: str, limit: int | None = None) -> dict[str, list[str]]:
     """World names per family of ``families`` in ``split``; UsageError for an unknown family or split."""
     if split not in SPLITS:
