@@ -35,7 +35,7 @@ test-integration: setup
 	$(BIN)/python -m pytest tests/integration
 
 evaluate: setup
-	$(BIN)/python -m iapf_bringup.evaluate
+	$(BIN)/python -m iapf_bringup.evaluation.evaluate
 
 benchmark: setup
 	$(BIN)/python benchmarks/run_all.py

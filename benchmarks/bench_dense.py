@@ -20,12 +20,15 @@ import time
 
 import numpy as np
 
+from iapf_common.parameters import build
+
 from iapf_bringup.headless import grid_overrides, load_config, run_headless
-from iapf_bringup.speed import microseconds_per_call
+from iapf_bringup.evaluation.speed import microseconds_per_call
 from sim_world.random_worlds import dense_clutter_world
 from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
 from uwb_lidar_sim.params import anchors_xy
-from uwb_lidar_sim.uwb_model import UwbConfig, UwbRangingModel, solve_position
+from uwb_lidar_sim.multilateration import solve_position
+from uwb_lidar_sim.uwb_ranging import UwbConfig, UwbRangingModel
 
 WORLDS = (("dense_163", {"seed": 163}), ("dense_123", {"seed": 123}), ("dense_3", {"seed": 3}),
           ("fill_0.35", {"seed": 0, "fill_min": 0.35, "fill_max": 0.35}))
@@ -91,9 +94,9 @@ def components(count: int = 200) -> None:
     candidates = rng.uniform((bounds.x_min_m, bounds.y_min_m), (bounds.x_max_m, bounds.y_max_m), (20 * count, 2))
     free = candidates[geometry.distance(candidates) > 0.3][:count]
     poses = np.column_stack([free, rng.uniform(-np.pi, np.pi, len(free))])
-    lidar = LidarModel(LidarConfig.from_params(config.lidar), seed=0)
+    lidar = LidarModel(build(LidarConfig, config.lidar), seed=0)
     anchors = anchors_xy(config.uwb)
-    uwb_config = UwbConfig.from_params(config.uwb)
+    uwb_config = build(UwbConfig, config.uwb)
     tag = UwbRangingModel(anchors, uwb_config, seed=0)
     ranges = [tag.measure(pose[:2], geometry).ranges_m for pose in poses]
     rows = (("Geometry.raycast (360 beams, 5 m)", geometry.raycast,

@@ -2,8 +2,8 @@
 
     python benchmarks/bench_graph.py [--scenario u_trap_5_3]
 
-1. In-process: every node on one executor (iapf_bringup.inprocess), as fast as lockstep allows.
-2. Processes: one process per node (iapf_bringup.launch_graph), as fast as lockstep allows; reported with
+1. In-process: every node on one executor (iapf_bringup.launch.inprocess), as fast as lockstep allows.
+2. Processes: one process per node (iapf_bringup.launch.launch_graph), as fast as lockstep allows; reported with
    start-up and shutdown included, and over the run alone (from the planner's first /iapf/status to its last:
    until the planner's first step sim_world runs at real time, so start-up weighs on a short episode).
 3. Latency: the process graph paced at real time (real_time_factor 1); a probe node on the same ROS domain
@@ -31,8 +31,8 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import LaserScan
 
-from iapf_bringup import launch_graph
-from iapf_bringup.inprocess import run_in_process
+from iapf_bringup.launch import launch_graph
+from iapf_bringup.launch.inprocess import run_in_process
 from iapf_common.dds import DomainClaim, isolate_this_process
 
 

@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from iapf_planner.global_path import plan_path
-from iapf_planner.guidance import GlobalGuidance
+from iapf_planner.guidance.global_path import plan_path
+from iapf_planner.guidance.global_guidance import GlobalGuidance
 from iapf_planner.params import default_params
 from sim_world.geometry import Geometry, Wall
 

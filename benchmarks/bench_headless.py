@@ -11,15 +11,18 @@ import time
 
 import numpy as np
 
+from iapf_common.parameters import build
+
 from iapf_common.paths import config_file
-from iapf_planner.scan import scan_to_points
-from iapf_planner.tracking import ObstacleTracker, cluster_points
+from iapf_planner.perception.scan import scan_to_points
+from iapf_planner.perception.tracking import ObstacleTracker, cluster_points
 from sim_world.scenario import load_scenario
 from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
-from uwb_lidar_sim.uwb_model import UwbConfig, UwbRangingModel, solve_position
+from uwb_lidar_sim.multilateration import solve_position
+from uwb_lidar_sim.uwb_ranging import UwbConfig, UwbRangingModel
 
 from iapf_bringup.headless import load_config, run_headless
-from iapf_bringup.speed import microseconds_per_call
+from iapf_bringup.evaluation.speed import microseconds_per_call
 
 CASES = (("experiment_arena", "iapf"), ("experiment_arena", "apf"), ("collinear_5_3", "iapf"),
          ("collinear_5_3", "apf"))
@@ -30,7 +33,7 @@ ANCHORS_ABCD_XY = np.array([[0.0, 0.0], [15.5, 0.0], [0.0, 25.0], [15.5, 25.0]])
 def closed_loop() -> None:
     total_sim_s = total_wall_s = 0.0
     for name, algorithm in CASES:
-        scenario = load_scenario(config_file(f"scenarios/{name}.yaml"))
+        scenario = load_scenario(config_file(f"scenarios/{name}.yaml", "sim_world"))
         start = time.perf_counter()
         run = run_headless(scenario, algorithm)
         wall_s = time.perf_counter() - start
@@ -55,16 +58,16 @@ def _free_poses(scenario, count: int, seed: int = 3) -> np.ndarray:
 
 
 def components() -> None:
-    scenario = load_scenario(config_file("scenarios/experiment_arena.yaml"))
+    scenario = load_scenario(config_file("scenarios/experiment_arena.yaml", "sim_world"))
     config = load_config(scenario)
     geometry = scenario.world.geometry_at(0.0)
     poses = _free_poses(scenario, COMPONENT_POSES)
-    lidar = LidarModel(LidarConfig.from_params(config.lidar), seed=0)
+    lidar = LidarModel(build(LidarConfig, config.lidar), seed=0)
     meta = lidar.metadata
     scans = [lidar.scan(geometry, pose) for pose in poses]
     points = [scan_to_points(ranges, meta.angle_min_rad, meta.angle_increment_rad, meta.range_min_m,
                              meta.range_max_m, pose) for ranges, pose in zip(scans, poses)]
-    uwb_config = UwbConfig.from_params(config.uwb)
+    uwb_config = build(UwbConfig, config.uwb)
     anchors_abc = ANCHORS_ABCD_XY[:3]
     tag_abc = UwbRangingModel(anchors_abc, uwb_config, seed=0)
     tag_abcd = UwbRangingModel(ANCHORS_ABCD_XY, uwb_config, seed=0)

@@ -1,14 +1,14 @@
 """IK solve time of both legs per control step vs the control period (foot mode gait, warm-started).
 
 Prints the mean, median, p99 and max of one closed-loop Pinocchio IK of both legs
-(:func:`iapf_bringup.speed.ik_step_times_s`), and their ratio to the 0.1 s control period (paper: 0.1 s
+(:func:`iapf_bringup.evaluation.speed.ik_step_times_s`), and their ratio to the 0.1 s control period (paper: 0.1 s
 sampling time). Usage: python benchmarks/bench_kinematics.py [steps]
 """
 import sys
 
 import numpy as np
 
-from iapf_bringup.speed import CONTROL_PERIOD_S, ik_step_times_s
+from iapf_bringup.evaluation.speed import CONTROL_PERIOD_S, ik_step_times_s
 
 
 def main(steps: int = 600) -> None:

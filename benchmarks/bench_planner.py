@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from iapf_planner.params import default_params
-from iapf_planner.planner import Planner, PlannerInput
+from iapf_planner.potential.planner import Planner, PlannerInput
 
 POINT_COUNTS = (90, 180, 360, 720, 1440)
 CONTROL_PERIOD_S = 0.1

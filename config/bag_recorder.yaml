@@ -1,4 +1,4 @@
-# bag_recorder (iapf_bringup.recorder_node): ros2 bag record -s mcap, for this stack. Parameters: recorder.py.
+# bag_recorder (iapf_bringup.bags.recorder_node): ros2 bag record -s mcap, for this stack. Parameters: recorder.py.
 bag_recorder:
   ros__parameters:
     use_sim_time: true

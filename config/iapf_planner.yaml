@@ -213,6 +213,10 @@ iapf_planner:
     # never stops in a moving obstacle's lane (evasion.py).
     # Profile 'paper': false.
     # evasion_enabled: true
+    # Evasion: top speed of the evasion's motion primitives (at most robot.max_speed_mps). Up to the platform's top
+    # speed it escapes walkers faster than the cruise speed, but its rollouts check static obstacles only on their
+    # first arc (README 'Moving obstacles': measured both ways). [min 0.01, max 20] Derived: robot_speed_mps.
+    # evasion_max_speed_mps: 1.0
     # Evasion: prediction horizon of the time to collision. [min 0.2, max 20]
     evasion_horizon_s: 5.0
     # Evasion: clearance kept from a moving obstacle's predicted points, beyond the body radius. [min 0, max 5]

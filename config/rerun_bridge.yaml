@@ -1,4 +1,4 @@
-# rerun_bridge (iapf_bringup.rerun_bridge) and bag_to_rrd: one mapping. Parameters: rerun_mapping.py, rerun_bridge.py.
+# rerun_bridge (iapf_bringup.bags.rerun_bridge) and bag_to_rrd: one mapping. Parameters: rerun_mapping.py, rerun_bridge.py.
 # The robot radius, laser mount and the heat map's potential come from config/iapf_planner.yaml.
 rerun_bridge:
   ros__parameters:

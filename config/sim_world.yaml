@@ -11,7 +11,7 @@ sim_world:
     # Nodes the world waits for at t = 0 (drive cmd_vel: without hybrid_leg_kinematics).
     lockstep_start_nodes: [lidar_sim, uwb_sim, iapf_planner, hybrid_leg_kinematics]
     lockstep_step_topics: ["/scan"]   # the planner steps at once on each of these
-    planner_failure_end_s: 1.0        # 'failed: ...' in /iapf/status this long (sim s) ends the episode: goal_failed
+    planner_failure_end_s: 1.0        # a failure in /iapf/status this long (sim s) ends the episode: goal_failed
     command_timeout_s: 0.5            # a silent drive input stops the robot after this (sim s)
     stop_on_collision: true
     shutdown_on_episode_end: false

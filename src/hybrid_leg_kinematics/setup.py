@@ -9,6 +9,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml', 'README.md']),
+        # This package's files of the checkout's config/ tree (iapf_common.paths).
+        (f'share/{PACKAGE}/config', ['../../config/hybrid_leg_kinematics.yaml', '../../config/robot_geometry.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -11,9 +11,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
-        # The stack's single config tree (parameter files, scenarios, robot geometry) ships with this package.
-        (f'share/{PACKAGE}/config', glob('../../config/*.yaml')),
-        (f'share/{PACKAGE}/config/scenarios', glob('../../config/scenarios/*.yaml')),
+        # Each package installs its own files of the checkout's config/ tree (iapf_common.paths); here the robot
+        # descriptions (iapf_common.robot).
+        (f'share/{PACKAGE}/config/robots', glob('../../config/robots/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

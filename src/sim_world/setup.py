@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = 'sim_world'
@@ -9,6 +11,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
+        # This package's files of the checkout's config/ tree (iapf_common.paths).
+        (f'share/{PACKAGE}/config', ['../../config/sim_world.yaml']),
+        (f'share/{PACKAGE}/config/scenarios', glob('../../config/scenarios/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

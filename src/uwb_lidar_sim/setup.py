@@ -9,6 +9,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
+        # This package's files of the checkout's config/ tree (iapf_common.paths).
+        (f'share/{PACKAGE}/config', ['../../config/lidar_sim.yaml', '../../config/uwb_sim.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

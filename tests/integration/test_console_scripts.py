@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from hybrid_leg_kinematics.kinematics_node import _specs_with_geometry_file
-from iapf_bringup.recorder import RECORDER_PARAMETERS
-from iapf_bringup.rerun_bridge import BRIDGE_PARAMETERS
+from iapf_bringup.bags.recorder import RECORDER_PARAMETERS
+from iapf_bringup.bags.rerun_bridge import BRIDGE_PARAMETERS
 from iapf_planner.params import PLANNER_PARAMETERS
 from sim_world.params import SIM_WORLD_PARAMETERS
 from uwb_lidar_sim.params import LIDAR_PARAMETERS, UWB_PARAMETERS

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import yaml
 
-from iapf_bringup.inprocess import run_in_process
+from iapf_bringup.launch.inprocess import run_in_process
+from iapf_common.planner_status import FaultCode, GoalFailure
 
 pytestmark = [pytest.mark.ros, pytest.mark.integration]
 
@@ -37,8 +38,8 @@ def stamp_s(message):
 
 
 class Recorder:
-    """``observe`` callback: per planner step (sim time) its speed command, status, faults, the true robot speed
-    and the recoveries spent."""
+    """``observe`` callback: per planner step (sim time) its speed command, status, fault codes, the true robot
+    speed, the recoveries spent and the goal failure (None: not failed)."""
 
     def __init__(self):
         self.steps = []
@@ -49,7 +50,8 @@ class Recorder:
         if result is None:
             return
         t_s = planner.last_step_t_s
-        entry = (t_s, result.cmd_v_mps, result.status, result.faults, sim.robot.state.v_mps, result.recoveries)
+        entry = (t_s, result.cmd_v_mps, result.status, tuple(fault.code for fault in result.faults),
+                 sim.robot.state.v_mps, result.recoveries, result.failure)
         if self.steps and t_s == self.steps[-1][0]:
             self.steps[-1] = entry  # a later step at the same sim time (a scan arrived): keep the newest
         elif not self.steps or t_s > self.steps[-1][0]:
@@ -83,10 +85,10 @@ def test_scan_dropout_stops_within_one_period_after_the_timeout_then_resumes_and
     moving = [s for s in in_gap if s[1] != 0.0]
     assert moving and max(s[0] for s in moving) - last_before_s <= SCAN_TIMEOUT_S + 1e-6
     # the first step that reports the stale scan (the robot may have slowed to 0 for a turn before it)
-    first_zero_s = min(s[0] for s in in_gap if any("scan stale" in f for f in s[3]))
+    first_zero_s = min(s[0] for s in in_gap if FaultCode.SCAN_STALE in s[3])
     delay_s = first_zero_s - last_before_s
     assert SCAN_TIMEOUT_S < delay_s <= SCAN_TIMEOUT_S + PERIOD_S + 1e-6, (delay_s, in_gap[:8])
-    assert all(s[1] == 0.0 and any("scan stale" in f for f in s[3]) for s in in_gap if s[0] >= first_zero_s)
+    assert all(s[1] == 0.0 and FaultCode.SCAN_STALE in s[3] for s in in_gap if s[0] >= first_zero_s)
     stopped = [s for s in in_gap if abs(s[4]) < 1e-3]
     assert stopped, "the robot never came to rest during the dropout"
     print(f"scan dropout: last scan {last_before_s:.2f} s, zero twist after {delay_s:.2f} s, robot at rest "
@@ -167,7 +169,7 @@ def test_bad_scans_stop_the_robot_at_once_or_read_as_open_space_without_a_crash_
         assert any(s[1] > 0.0 for s in during), "the all +inf (no return) scans did not let the planner drive"
     else:
         assert during and all(s[1] == 0.0 for s in during), "moved while the latest scan was bad"
-        assert any(f"scan rejected: {reason}" in f for s in during for f in s[3]), during[0][3]
+        assert any(FaultCode.SCAN_REJECTED in s[3] for s in during), during[0][3]
         assert rejections == len(edited)
     print(f"{kind} scans: {len(edited)} edited, {rejections} rejected, min clearance "
           f"{run.summary['min_clearance_m']} m, reached at {run.summary['sim_time_s']} s")
@@ -180,10 +182,10 @@ def test_a_goal_inside_an_obstacle_fails_and_the_robot_stops_without_collision(t
                          drive="cmd_vel", planner_overrides=SPEED, observe=recorder, wall_timeout_s=300)
     summary = run.summary  # the planner's failure ends the episode (planner_failure_end_s 1 s), not the timeout
     assert summary is not None and summary["outcome"] == "goal_failed", summary
-    assert summary["planner_status"].startswith("failed: goal inside an obstacle"), summary
+    assert summary["planner_failure"] == GoalFailure.GOAL_BLOCKED, summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
-    failed = [s for s in recorder.steps if s[2].startswith("failed: goal inside an obstacle")]
-    assert failed and recorder.steps[-1][2].startswith("failed: goal inside an obstacle")
+    failed = [s for s in recorder.steps if s[6] == GoalFailure.GOAL_BLOCKED]
+    assert failed and recorder.steps[-1][6] == GoalFailure.GOAL_BLOCKED
     assert all(s[1] == 0.0 for s in failed)
     final_x = summary["final_pose"][0]
     assert final_x < 7.0 - 0.4 - 0.5, summary  # the body stayed outside the block
@@ -214,15 +216,14 @@ def test_a_walled_off_goal_goes_stuck_then_bounded_recoveries_then_fails_with_ze
                          tamper={"sim_world": {"/cmd_vel": record_command}}, wall_timeout_s=300)
     summary = run.summary
     assert summary is not None and summary["outcome"] == "goal_failed", summary
-    assert summary["planner_status"] == "failed: no progress of 0.5 m in 4.0 s after 2 recoveries", summary
+    assert summary["planner_failure"] == GoalFailure.NO_PROGRESS, summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
     assert summary["final_pose"][0] < 8.0 - 0.5, summary
-    statuses = [s[2] for s in recorder.steps]
-    assert not any(status.startswith("failed: goal inside") for status in statuses)
-    failed = [s for s in recorder.steps if s[2].startswith("failed: no progress")]
+    assert {s[6] for s in recorder.steps} == {None, GoalFailure.NO_PROGRESS}
+    failed = [s for s in recorder.steps if s[6] == GoalFailure.NO_PROGRESS]
     assert failed and recorder.steps[-1] == failed[-1] and recorder.steps.index(failed[0]) + len(failed) == len(
         recorder.steps), "the failure did not hold to the end"
-    assert failed[0][2] == "failed: no progress of 0.5 m in 4.0 s after 2 recoveries"
+    assert failed[0][5] == 2  # after the 2 recoveries
     before = recorder.steps[:recorder.steps.index(failed[0])]
     first_stuck_s = min(s[0] for s in before if s[2] == "stuck")
     assert first_stuck_s > 4.0
@@ -254,13 +255,13 @@ def test_a_goal_walled_in_in_open_space_fails_as_unreachable_though_the_robot_ke
     summary = run.summary
     assert summary is not None and summary["outcome"] == "goal_failed", summary
     assert summary["collision_steps"] == 0 and summary["min_clearance_m"] > 0.0, summary
-    failed = [s for s in recorder.steps if s[2].startswith("failed: goal unreachable")]
+    assert summary["planner_failure"] == GoalFailure.GOAL_UNREACHABLE, summary
+    failed = [s for s in recorder.steps if s[6] == GoalFailure.GOAL_UNREACHABLE]
     assert failed and recorder.steps[-1] == failed[-1], [s[2] for s in recorder.steps[-3:]]
-    assert failed[0][2] == "failed: goal unreachable (no approach of 0.5 m in 20.0 s)"
     assert all(s[1] == 0.0 for s in failed)
     assert all(abs(s[4]) < 1e-3 for s in failed if s[0] > failed[0][0] + 1.0)  # at rest after the failure
     before = recorder.steps[:recorder.steps.index(failed[0])]
-    assert not any(s[2].startswith("failed") for s in before)
+    assert not any(s[6] for s in before)
     window = [abs(s[4]) for s in before if s[0] > failed[0][0] - 20.0]  # true speeds over the allowance
     assert np.mean(window) > 0.1, np.mean(window)  # > 2 m driven in it: moving, so only the approach check fails
     print(f"walled-in goal: failed at {failed[0][0]:.1f} s after {summary['path_length_m']} m, "

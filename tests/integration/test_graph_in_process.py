@@ -6,7 +6,8 @@ Runs the real nodes (sim_world, lidar_sim, uwb_sim, iapf_planner, hybrid_leg_kin
 """
 import pytest
 
-from iapf_bringup.inprocess import run_in_process
+from iapf_bringup.launch.inprocess import run_in_process
+from iapf_common.planner_status import GoalFailure
 
 pytestmark = [pytest.mark.ros, pytest.mark.integration]
 
@@ -31,7 +32,7 @@ def test_classic_apf_is_trapped_in_the_u_through_the_graph():
     """The planner's progress checker gives up in the trap: the episode ends with its failure, not the timeout."""
     run = run_in_process("u_trap_5_3", algorithm="apf", drive="cmd_vel", wall_timeout_s=240)
     assert run.summary is not None and run.summary["outcome"] == "goal_failed", run.summary
-    assert run.summary["planner_status"].startswith("failed: "), run.summary
+    assert run.summary["planner_failure"] in set(GoalFailure), run.summary
     assert run.summary["sim_time_s"] < 200.0 and run.summary["collision_steps"] == 0
 
 
@@ -39,7 +40,8 @@ def test_guidance_seeded_from_the_map_topic_goes_round_the_trap_through_the_grap
     """arena_variant_01 (the goal behind a U open toward the start): the planner node seeds its guidance grid
     from sim_world's /map and drives a path close to the shortest one."""
     from iapf_bringup.headless import grid_overrides
-    from iapf_bringup.suite import load_world, optimal_time_s
+    from iapf_bringup.evaluation.harness import optimal_time_s
+    from iapf_bringup.evaluation.worlds import load_world
 
     scenario = load_world("arena_variant_01")
     shortest_m, _ = optimal_time_s(scenario)

@@ -3,8 +3,9 @@ the loop): in a world where the paper's IAPF alone is caught, the guided IAPF re
 collision on a path close to the shortest one (GUIDANCE.md "Results")."""
 import pytest
 
-from iapf_bringup import suite
+from iapf_bringup.evaluation.harness import WorldReferences, optimal_time_s, summarize, time_budget_s, with_references
 from iapf_bringup.headless import grid_overrides, run_headless
+from iapf_bringup.evaluation.worlds import load_world
 
 WORLDS = ("maze_8", "dead_end_9")
 """A depth-first maze and dead-end corridors (the straight line start -> goal runs into a dead end)."""
@@ -14,12 +15,12 @@ PATH_RATIO_BOUND = 1.15
 @pytest.fixture(scope="module", params=WORLDS)
 def rows(request):
     name = request.param
-    scenario = suite.load_world(name)
-    shortest_m, optimal_s = suite.optimal_time_s(scenario)
-    budget_s = suite.time_budget_s(scenario, shortest_m)
+    scenario = load_world(name)
+    references = WorldReferences(*optimal_time_s(scenario))
+    budget_s = time_budget_s(scenario, references.shortest_m)
     runs = {"iapf": run_headless(scenario, "iapf", timeout_s=budget_s),
             "iapf_guided": run_headless(scenario, "iapf_guided", grid_overrides(scenario), timeout_s=budget_s)}
-    return {planner: suite.summarize_run(name.rpartition("_")[0], name, planner, run, optimal_s, shortest_m)
+    return {planner: with_references(summarize(run, scenario.world), references)
             for planner, run in runs.items()} | {"budget_s": budget_s}
 
 
@@ -42,11 +43,10 @@ def test_the_site_map_keeps_the_path_near_the_shortest_where_exploring_detours()
     """arena_variant_01: the goal lies behind a U open toward the start, out of lidar range at first. The grid
     of the scans alone leads into the U and out again; seeded with the site map (/map) the first plan goes
     round it."""
-    scenario = suite.load_world("arena_variant_01")
-    shortest_m, optimal_s = suite.optimal_time_s(scenario)
-    rows = {planner: suite.summarize_run("arena", "arena_variant_01", planner,
-                                         run_headless(scenario, planner, grid_overrides(scenario)),
-                                         optimal_s, shortest_m)
+    scenario = load_world("arena_variant_01")
+    references = WorldReferences(*optimal_time_s(scenario))
+    rows = {planner: with_references(summarize(run_headless(scenario, planner, grid_overrides(scenario)),
+                                               scenario.world), references)
             for planner in ("iapf_guided", "iapf_guided_map")}
     assert all(row["success"] and not row["collision"] for row in rows.values()), rows
     assert rows["iapf_guided"]["path_ratio"] > 1.3

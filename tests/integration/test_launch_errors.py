@@ -16,8 +16,9 @@ from pathlib import Path
 import psutil
 import pytest
 
-from iapf_bringup.recorder import BagWriter
+from iapf_bringup.bags.recorder import BagWriter
 from iapf_common.paths import config_dir
+from iapf_common.planner_status import GoalFailure
 
 pytestmark = pytest.mark.integration
 
@@ -85,7 +86,7 @@ def test_a_node_params_file_without_its_section_refuses_to_start(tmp_path):
 
 def test_evaluate_benchmark_suite_and_bag_tools_input_errors_are_one_line_and_exit_code_2(tmp_path):
     config = tmp_path / "config"
-    shutil.copytree(config_dir(), config)
+    shutil.copytree(config_dir("sim_world"), config)
     bad = (config / "scenarios" / "u_trap_5_3.yaml").read_text()
     (config / "scenarios" / "typo_world.yaml").write_text(bad.replace("timeout_s:", "timout_s:"))
     env = {**os.environ, "IAPF_CONFIG_DIR": str(config)}
@@ -208,4 +209,4 @@ def test_a_goal_the_planner_declares_failed_ends_the_episode_with_exit_code_5(tm
     summary = summary_of(result.stdout)
     assert result.returncode == 5, (result.stdout[-3000:], result.stderr[-2000:])
     assert summary["outcome"] == "goal_failed" and summary["exit_code"] == 5
-    assert summary["planner_status"].startswith("failed: goal inside an obstacle") and summary["sim_time_s"] < 60.0
+    assert summary["planner_failure"] == GoalFailure.GOAL_BLOCKED and summary["sim_time_s"] < 60.0

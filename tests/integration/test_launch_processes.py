@@ -7,7 +7,7 @@ import pytest
 from mcap_ros2.reader import read_ros2_messages
 from rerun.chunk import RrdReader
 
-from iapf_bringup.launch_graph import run
+from iapf_bringup.launch.launch_graph import run
 
 pytestmark = pytest.mark.integration
 

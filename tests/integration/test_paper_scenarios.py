@@ -1,7 +1,7 @@
 """The paper's Section 5 simulations reproduced headless, lidar/UWB/odometry in the loop (no ROS), with the
 planner's ``paper`` profile (Table 1, constant V_rob; the claims are the paper's).
 
-Runs APF and IAPF on the five paper scenarios through iapf_bringup.evaluate (2 worker processes) and checks
+Runs APF and IAPF on the five paper scenarios through iapf_bringup.evaluation.evaluate (2 worker processes) and checks
 the outcomes we measure. "Entering the safety range S" (Section 5.1) means: the smallest distance from the
 robot centre to an obstacle surface (``min_surface_m``) drops below S_m = 1 m (Table 1).
 
@@ -14,7 +14,8 @@ Two paper claims do not hold with a unicycle and real sensing, and the tests say
 import numpy as np
 import pytest
 
-from iapf_bringup.evaluate import PAPER_SCENARIOS, load_named, run_all
+from iapf_bringup.evaluation.engine import process_pool
+from iapf_bringup.evaluation.evaluate import PAPER_SCENARIOS, load_named, run_all
 from iapf_bringup.headless import load_config
 
 S_M = load_config(load_named(PAPER_SCENARIOS[0]), {"profile": "paper"}).planner["S_m"]
@@ -22,9 +23,8 @@ S_M = load_config(load_named(PAPER_SCENARIOS[0]), {"profile": "paper"}).planner[
 
 @pytest.fixture(scope="module")
 def episodes():
-    rows, tracks = run_all(PAPER_SCENARIOS, jobs=2, progress=False, planner_overrides={"profile": "paper"})
-    return {(row["scenario"], row["algorithm"]): (row, tracks[(row["scenario"], row["algorithm"])])
-            for row in rows}
+    rows, tracks = run_all(PAPER_SCENARIOS, process_pool(2), progress=False, planner_overrides={"profile": "paper"})
+    return {(row["world"], row["planner"]): (row, tracks[(row["world"], row["planner"])]) for row in rows}
 
 
 def row(episodes, name, algorithm):
@@ -32,7 +32,7 @@ def row(episodes, name, algorithm):
 
 
 def final_xy(episodes, name, algorithm):
-    return episodes[(name, algorithm)][1]["poses"][-1, :2]
+    return episodes[(name, algorithm)][1].poses[-1, :2]
 
 
 @pytest.mark.parametrize("name", PAPER_SCENARIOS)

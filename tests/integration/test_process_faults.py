@@ -2,8 +2,8 @@
 (same command line) resumes the run to the goal; a recorder that cannot create its bag refuses to start, one
 that runs out of disk space does not stop the run but exits with code 1.
 
-The robot is watched from this process by :class:`~iapf_bringup.graph_probe.GroundTruthProbe` on the run's
-ROS domain (``/sim/ground_truth``, ``/sim/events``).
+The robot is watched from this process by :class:`~iapf_bringup.launch.graph_probe.GroundTruthProbe` on the run's
+ROS domain (``/sim/ground_truth``, ``/sim/events``, and the planner's fault codes on ``/iapf/status``).
 """
 import io
 import json
@@ -13,9 +13,10 @@ import signal
 
 import pytest
 
-from iapf_bringup.graph_probe import GroundTruthProbe
-from iapf_bringup.launch_graph import episode_graph, start, start_node, stop
+from iapf_bringup.launch.graph_probe import GroundTruthProbe
+from iapf_bringup.launch.launch_graph import episode_graph, start, start_node, stop
 from iapf_common.dds import DomainClaim, isolated_environment
+from iapf_common.planner_status import FaultCode
 
 pytestmark = pytest.mark.integration
 
@@ -65,7 +66,7 @@ def test_a_killed_node_stops_the_robot_and_its_restart_resumes_the_run(tmp_path,
                                                     "real_time_factor": 2.0})}  # slow enough to kill mid-run
     env = isolated_environment(graph_domain)
     log = io.StringIO()
-    with GroundTruthProbe(graph_domain) as probe:
+    with GroundTruthProbe(graph_domain, planner_status=True) as probe:
         seen = probe.observation
         processes = start(list(nodes.values()), env, log)
         try:
@@ -98,7 +99,7 @@ def test_a_killed_node_stops_the_robot_and_its_restart_resumes_the_run(tmp_path,
     resumed = [sample for sample in seen.samples if sample.t_s > standing.t_s]
     assert max(sample.x_m for sample in resumed) > 8.5 and max(sample.v_mps for sample in resumed) > 0.3
     if killed == "lidar_sim":
-        assert "scan stale" in output, output[-4000:]
+        assert FaultCode.SCAN_STALE in seen.planner_fault_codes, seen.planner_fault_codes
     if killed == "iapf_planner":
         assert re.search(r"no (planner status|drive command) for the tick at .* stepping on", output), output[-4000:]
     assert {name: process.returncode for name, process in processes.items()} == {name: 0 for name in nodes}

@@ -12,9 +12,9 @@ import pytest
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import LaserScan
 
-from iapf_bringup.graph_probe import TruthSample
-from iapf_bringup.launch_graph import Progress
-from iapf_bringup.recorder import BagWriter
+from iapf_bringup.launch.graph_probe import TruthSample
+from iapf_bringup.launch.launch_graph import Progress
+from iapf_bringup.bags.recorder import BagWriter
 from sim_world.scenario import load_scenario, resolve_scenario_path
 
 pytestmark = pytest.mark.integration

@@ -24,12 +24,13 @@ from mcap_ros2.reader import read_ros2_messages
 from rclpy.node import Node
 from rerun.chunk import RrdReader
 
-from iapf_bringup.bag_replan import planner_values, read_recording, replan, summary
-from iapf_bringup.bag_to_rrd import convert
-from iapf_bringup.graph import NodeLaunch
-from iapf_bringup.inprocess import run_in_process
-from iapf_bringup.player import BagPlayer, PlaybackOptions
-from iapf_bringup.rerun_mapping import TIMELINE
+from iapf_bringup.bags.bag_replan import planner_values, read_recording, replan, summary
+from iapf_bringup.bags.bag_to_rrd import convert
+from iapf_bringup.launch.graph import NodeLaunch
+from iapf_bringup.launch.inprocess import run_in_process
+from iapf_bringup.bags.player import BagPlayer, PlaybackOptions
+from iapf_bringup.bags.rerun_mapping import TIMELINE
+from iapf_common.planner_status import FaultCode, PlannerStatusFields
 
 pytestmark = [pytest.mark.ros, pytest.mark.integration]
 
@@ -237,7 +238,8 @@ def test_a_looped_replay_turns_the_clock_back_and_the_planner_holds_then_drives_
     stamps_s = np.array([stamp_ns(status.header.stamp) for status in statuses]) * 1e-9
     jump = int(np.flatnonzero(np.diff(stamps_s) < 0)[0]) + 1
     values = {kv.key: kv.value for kv in statuses[jump].status[0].values}
-    assert "clock jumped back" in values["faults"] and values["clock_jumps"] == "1"
+    assert FaultCode.CLOCK_JUMPED_BACK in PlannerStatusFields.from_key_values(values).fault_codes
+    assert values["clock_jumps"] == "1"
     assert commands[jump][1:] == (0.0, 0.0)
     assert max(v for _, v, _ in commands[jump:]) > 0.3  # driving again in the second pass
 

@@ -11,8 +11,8 @@ import io
 import numpy as np
 import pytest
 
-from iapf_bringup.inprocess import run_in_process
-from iapf_bringup.launch_graph import run
+from iapf_bringup.launch.inprocess import run_in_process
+from iapf_bringup.launch.launch_graph import run
 
 pytestmark = [pytest.mark.ros, pytest.mark.integration]
 

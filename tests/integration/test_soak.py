@@ -5,7 +5,10 @@ Two runs, because they measure two different things:
 * one long episode (10 sim minutes of a robot chasing a goal that walks a 2.5 m loop at 0.5 m/s; the robot,
   limited to 0.3 m/s, settles on an inner circle behind it and never arrives, but drives all the time): the
   graph a robot actually runs. This process's resident memory, sampled during the run, stays
-  flat after the warm-up (DDS discovery, type support, the first bag chunks).
+  flat after the warm-up (DDS discovery, type support, the first bag chunks): its slope per sim minute is below
+  what keeping one scan message (360 floats, about 3 KB) per scan at 6 Hz would add, about 1 MB per sim
+  minute. (Per sim minute, not per wall minute: the same per-message growth reads larger per wall minute the
+  faster the graph runs.)
 * episode after episode, each with fresh nodes: every episode closes its files and threads, and the memory
   kept between episodes (after ``gc.collect`` and ``malloc_trim``) grows by less than a bound per episode.
   rclpy itself keeps about 60 KB per set of six nodes created and destroyed (measured with bare rclpy nodes
@@ -21,12 +24,12 @@ import pytest
 from mcap_ros2.reader import read_ros2_messages
 from scipy.stats import theilslopes
 
-from iapf_bringup.inprocess import run_in_process
+from iapf_bringup.launch.inprocess import run_in_process
 
 pytestmark = [pytest.mark.ros, pytest.mark.integration]
 
 SAMPLE_PERIOD_S = 0.5
-MAX_RSS_SLOPE_MB_PER_MIN = 3.0
+MAX_RSS_SLOPE_MB_PER_SIM_MIN = 0.5
 REPEATED_EPISODES = 12
 MAX_KEPT_KB_PER_EPISODE = 400.0
 PATROL = """
@@ -59,19 +62,19 @@ world:
 
 
 class ResourceSampler:
-    """(wall s, RSS MB, open fds, threads) of this process, at most every ``SAMPLE_PERIOD_S``."""
+    """(wall s, RSS MB, open fds, threads, sim s) of this process, at most every ``SAMPLE_PERIOD_S``."""
 
     def __init__(self) -> None:
         self.process = psutil.Process()
         self.started = time.monotonic()
         self.rows: list[tuple[float, float, int, int]] = []
 
-    def sample(self, *_ignored) -> None:
+    def sample(self, nodes) -> None:
         now = time.monotonic() - self.started
         if self.rows and now - self.rows[-1][0] < SAMPLE_PERIOD_S:
             return
         self.rows.append((now, self.process.memory_info().rss / 2**20, self.process.num_fds(),
-                          self.process.num_threads()))
+                          self.process.num_threads(), nodes["sim_world"].t_s))
 
 
 def released_rss_mb() -> float:
@@ -97,12 +100,12 @@ def test_ten_minute_recorded_patrol_keeps_memory_flat(tmp_path):
 
     rows = np.array(sampler.rows)
     late = rows[len(rows) // 3:]
-    slope_mb_per_min = theilslopes(late[:, 1], late[:, 0] / 60.0)[0]
-    print(f"{len(rows)} samples over {rows[-1, 0]:.0f} s wall; RSS {rows[0, 1]:.1f} -> {rows[-1, 1]:.1f} MB, "
-          f"Theil-Sen slope after warm-up {slope_mb_per_min:.2f} MB/min; fds {late[:, 2].min():.0f}.."
-          f"{late[:, 2].max():.0f}, threads {late[:, 3].min():.0f}..{late[:, 3].max():.0f}")
+    slope_mb_per_sim_min = theilslopes(late[:, 1], late[:, 4] / 60.0)[0]
+    print(f"{len(rows)} samples over {rows[-1, 0]:.0f} s wall, {rows[-1, 4]:.0f} s sim; RSS {rows[0, 1]:.1f} -> "
+          f"{rows[-1, 1]:.1f} MB, Theil-Sen slope after warm-up {slope_mb_per_sim_min:.2f} MB per sim minute; fds "
+          f"{late[:, 2].min():.0f}..{late[:, 2].max():.0f}, threads {late[:, 3].min():.0f}..{late[:, 3].max():.0f}")
     assert len(late) >= 20
-    assert slope_mb_per_min < MAX_RSS_SLOPE_MB_PER_MIN
+    assert slope_mb_per_sim_min < MAX_RSS_SLOPE_MB_PER_SIM_MIN
     assert late[:, 2].max() <= late[0, 2] + 4 and late[:, 3].max() <= late[0, 3] + 4
     assert {"/clock", "/scan", "/cmd_vel", "/sim/ground_truth"} <= message_topics(tmp_path / "bags", "patrol")
 

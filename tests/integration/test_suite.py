@@ -11,16 +11,17 @@ from sim_world.robot import RobotLimits
 from sim_world.scenario import RobotConfig, Scenario
 from sim_world.world import Bounds, World
 
-from iapf_bringup import suite
+from iapf_bringup.evaluation import harness
+from iapf_bringup.evaluation.harness import WorldReferences, summarize, with_references
 from iapf_bringup.headless import run_headless
+from iapf_bringup.evaluation.worlds import load_world
 
 
 @pytest.fixture(scope="module")
 def corridor_runs():
-    scenario = suite.load_world("corridor_empty_0")
-    _, optimal_s = suite.optimal_time_s(scenario)
-    return {planner: suite.summarize_run("corridor", "corridor_empty_0", planner, run_headless(scenario, planner),
-                                         optimal_s)
+    scenario = load_world("corridor_empty_0")
+    references = WorldReferences(*harness.optimal_time_s(scenario))
+    return {planner: with_references(summarize(run_headless(scenario, planner), scenario.world), references)
             for planner in ("iapf", "dwa")}
 
 
@@ -43,7 +44,7 @@ def test_barn_score_of_a_run_follows_the_formula(corridor_runs):
 
 
 def test_apf_stays_in_the_u_trap_and_iapf_gets_out():
-    scenario = suite.load_world("u_trap_5_3")
+    scenario = load_world("u_trap_5_3")
     apf = run_headless(scenario, "apf", timeout_s=120.0).result
     assert apf.outcome == "timeout"
     x, y = apf.poses[-1, :2]
@@ -57,8 +58,8 @@ def test_unsolvable_worlds_are_labelled_and_not_run(monkeypatch):
     world = World([walled], [], StaticMotion([8.5, 0.0]), Bounds(0.0, 12.0, -5.0, 5.0))
     scenario = Scenario("walled_goal", "goal inside a closed box", world,
                         RobotConfig((1.0, 0.0, 0.0), 0.5, RobotLimits()), 0.1, 30.0, 0.3, {})
-    assert math.isinf(suite.optimal_time_s(scenario)[1])
-    monkeypatch.setattr(suite, "load_world", lambda name: scenario)
-    result = suite.run_suite({"traps": ["walled_goal"]}, jobs=1, progress=False)
+    assert math.isinf(harness.optimal_time_s(scenario)[1])
+    monkeypatch.setattr(harness, "load_world", lambda name: scenario)
+    result = harness.run_suite({"traps": ["walled_goal"]}, progress=False)
     assert result.unsolvable == {"traps": ["walled_goal"]}
     assert result.rows == []

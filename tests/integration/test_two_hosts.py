@@ -15,8 +15,8 @@ import threading
 
 import pytest
 
-from iapf_bringup.graph_probe import RunObservation, follow_probe_output
-from iapf_bringup.launch_graph import episode_graph, start, stop
+from iapf_bringup.launch.graph_probe import RunObservation, follow_probe_output
+from iapf_bringup.launch.launch_graph import episode_graph, start, stop
 from iapf_common.dds import DomainClaim, network_environment
 
 pytestmark = pytest.mark.integration
@@ -100,7 +100,7 @@ def graph_domain():
 
 def start_probe(hosts: TwoHosts, env: dict, observation: RunObservation) -> subprocess.Popen:
     probe = subprocess.Popen(
-        [*hosts.exec_prefix(hosts.sensor), sys.executable, "-m", "iapf_bringup.graph_probe",
+        [*hosts.exec_prefix(hosts.sensor), sys.executable, "-m", "iapf_bringup.launch.graph_probe",
          "--domain-id", env["ROS_DOMAIN_ID"]],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, start_new_session=True)
     threading.Thread(target=follow_probe_output, args=(probe.stdout, observation), daemon=True).start()

@@ -2,7 +2,7 @@
 overrides that win over both (rcl lets a file given after a ``/**`` file override ``-p``; the order avoids it)."""
 import pytest
 
-from iapf_bringup.graph import graph
+from iapf_bringup.launch.graph import graph
 
 pytestmark = pytest.mark.ros
 

@@ -13,7 +13,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
-from hybrid_leg_kinematics.geometry import load_robot_geometry
+from iapf_common.lifecycle import start
+from hybrid_leg_kinematics.configuration import load_robot_geometry
 from hybrid_leg_kinematics.joint_names import AUX_CYLINDERS, MAIN_CYLINDERS
 from hybrid_leg_kinematics.kinematics_node import KinematicsNode
 from hybrid_leg_kinematics.parallel_leg_ik import ParallelLegIk
@@ -27,8 +28,8 @@ MAIN_MIN_M, MAIN_STROKE_M, AUX_STROKE_M, HOME_DEPTH_M = 0.40, 0.25, 0.15, 0.48
 class Harness:
     def __init__(self, ros_context, executor):
         self.context = ros_context
-        self.node = KinematicsNode(context=ros_context, parameter_overrides=[
-            Parameter("use_sim_time", value=True), Parameter("cmd_vel_timeout_s", value=0.5)])
+        self.node = start(KinematicsNode(context=ros_context, parameter_overrides=[
+            Parameter("use_sim_time", value=True), Parameter("cmd_vel_timeout_s", value=0.5)]))
         self.probe = Node("kinematics_probe", context=ros_context)
         self.clock_pub = self.probe.create_publisher(Clock, "/clock", 10)
         self.cmd_pub = self.probe.create_publisher(Twist, "/cmd_vel", 10)

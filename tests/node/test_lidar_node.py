@@ -11,6 +11,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 
+from iapf_common.lifecycle import start
 from iapf_common.parameters import ParameterError
 from uwb_lidar_sim.lidar_node import LidarSimNode
 
@@ -53,7 +54,7 @@ def ground_truth(t_s, x_m, y_m, yaw_rad):
 
 def make_lidar(ros_context, **overrides):
     parameters = [Parameter("use_sim_time", value=True)] + [Parameter(k, value=v) for k, v in overrides.items()]
-    return LidarSimNode(context=ros_context, parameter_overrides=parameters)
+    return start(LidarSimNode(context=ros_context, parameter_overrides=parameters))
 
 
 class Sim:

@@ -16,6 +16,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profi
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 
+from iapf_common.lifecycle import start
 from iapf_planner.planner_node import PlannerNode
 from sim_world.geometry import Geometry, Wall
 from sim_world.sim_world_node import stamp
@@ -37,7 +38,7 @@ class WallInFront:
     def __init__(self, ros_context, executor, use_map: bool = False):
         overrides = [Parameter("use_sim_time", value=True), Parameter("guidance_enabled", value=True),
                      Parameter("guidance_use_map", value=use_map)]
-        self.planner = PlannerNode(context=ros_context, parameter_overrides=overrides)
+        self.planner = start(PlannerNode(context=ros_context, parameter_overrides=overrides))
         self.probe = Node("guidance_probe", context=ros_context)
         self.executor = executor
         for node in (self.planner, self.probe):

@@ -15,7 +15,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import MarkerArray
 
+from iapf_common.lifecycle import start
+from iapf_common.node_parameters import FIXED_AT_START_UP
 from iapf_common.parameters import ParameterError
+from iapf_common.planner_status import FaultCode, GoalFailure, PlannerMode, PlannerStatusFields
+from iapf_planner.params import PLANNER_PARAMETERS
 from iapf_planner.planner_node import PlannerNode
 from sim_world.sim_world_node import stamp
 
@@ -31,7 +35,7 @@ class World:
     def __init__(self, ros_context, executor, cli_args=None, **planner_overrides):
         overrides = [Parameter("use_sim_time", value=True)] + [
             Parameter(k, value=v) for k, v in {"profile": "paper", **planner_overrides}.items()]
-        self.planner = PlannerNode(context=ros_context, parameter_overrides=overrides, cli_args=cli_args)
+        self.planner = start(PlannerNode(context=ros_context, parameter_overrides=overrides, cli_args=cli_args))
         self.probe = Node("planner_probe", context=ros_context)
         self.executor = executor
         executor.add_node(self.planner)
@@ -107,6 +111,14 @@ class World:
     def last_status(self, key):
         return {kv.key: kv.value for kv in self.statuses[-1].status[0].values}[key]
 
+    def last_fields(self) -> PlannerStatusFields:
+        """The typed fields (mode, fault codes, failure) of the latest status."""
+        return status_fields(self.statuses[-1])
+
+
+def status_fields(status: DiagnosticArray) -> PlannerStatusFields:
+    return PlannerStatusFields.from_key_values({kv.key: kv.value for kv in status.status[0].values})
+
 
 FREE = np.full(360, np.inf)
 
@@ -117,7 +129,7 @@ def test_fresh_sensors_drive_the_robot_toward_the_goal(ros_context, executor):
         world.tick(FREE)
     assert world.twists[-1].linear.x == pytest.approx(0.2, abs=1e-6)
     assert abs(world.twists[-1].angular.z) < 1e-6
-    assert world.last_status("mode") == "goal" and world.last_status("faults") == ""
+    assert world.last_fields() == PlannerStatusFields(PlannerMode.GOAL) and world.last_status("faults") == ""
     assert float(world.last_status("distance_to_goal_m")) == pytest.approx(5.0, abs=0.05)
     assert world.targets[-1].point.x == pytest.approx(5.0)
     forces = [m for m in world.markers[-1].markers if m.ns == "forces"]
@@ -143,8 +155,8 @@ def test_stops_at_the_goal_and_reports_it(ros_context, executor):
     # the goal comes to the robot's odometry and Tag0 pose (0, 0), 0.05 m off: inside goal_tolerance_m (0.1 m)
     for _ in range(5):
         world.tick(FREE, goal_x=0.05)
-    assert world.last_status("mode") == "reached" and world.last_status("status") == "ok"
-    assert world.last_status("faults") == "" and world.statuses[-1].status[0].level == DiagnosticStatus.OK
+    assert world.last_fields() == PlannerStatusFields(PlannerMode.REACHED) and world.last_status("status") == "ok"
+    assert world.statuses[-1].status[0].level == DiagnosticStatus.OK
     assert float(world.last_status("distance_to_goal_m")) == pytest.approx(0.05, abs=0.01)
     # the stop ramps at max_linear_accel_mps2 (1.0): 0.2 m/s to 0 within 0.2 s, then every twist is zero
     assert all(t.linear.x == 0.0 and t.angular.z == 0.0 for t in world.twists[-4:])
@@ -203,7 +215,7 @@ def test_scans_with_only_no_return_beams_keep_the_robot_going(ros_context, execu
     for _ in range(15):
         world.tick(np.where(np.arange(360) % 2, np.inf, np.nan))  # half invalid: within scan_max_invalid_ratio
     assert world.twists[-1].linear.x > 0.1
-    assert world.last_status("faults") == "" and world.last_status("collision_monitor") == "clear"
+    assert world.last_fields().fault_codes == () and world.last_status("collision_monitor") == "clear"
 
 
 @pytest.mark.parametrize("scan, reason", [
@@ -221,11 +233,11 @@ def test_malformed_scans_stop_the_robot_at_once_and_are_reported(ros_context, ex
     for _ in range(3):
         world.tick(**scan)
     assert world.twists[-1].linear.x == 0.0 and world.twists[-1].angular.z == 0.0
-    assert "scan rejected" in world.last_status("faults") and reason in world.last_status("last_rejection")
-    assert world.last_status("rejected_inputs") == "scan 3" and world.last_status("mode") == "hold"
+    assert world.last_fields() == PlannerStatusFields(PlannerMode.HOLD, (FaultCode.SCAN_REJECTED,))
+    assert reason in world.last_status("last_rejection") and world.last_status("rejected_inputs") == "scan 3"
     for _ in range(3):
         world.tick(FREE)
-    assert world.twists[-1].linear.x > 0.0 and world.last_status("faults") == ""
+    assert world.twists[-1].linear.x > 0.0 and world.last_fields().fault_codes == ()
 
 
 def test_too_close_returns_trigger_the_stop_zone_but_the_robot_may_turn(ros_context, executor):
@@ -281,10 +293,10 @@ def test_a_stale_input_zeroes_the_twist_within_one_control_period(ros_context, e
     assert timeout_s - 1e-6 < delay_s <= timeout_s + 0.1 + 1e-6
     # the zero is immediate: every twist before it still had full speed (an acceleration ramp would not)
     assert all(t.linear.x == pytest.approx(0.2) for t in world.twists[before:] if t.linear.x != 0.0)
-    assert f"{stale} stale" in world.last_status("faults") and world.last_status("mode") == "hold"
+    assert world.last_fields() == PlannerStatusFields(PlannerMode.HOLD, (FaultCode(f"{stale}_stale"),))
     for _ in range(5):
         world.tick(FREE)
-    assert world.twists[-1].linear.x > 0.0 and world.last_status("faults") == ""
+    assert world.twists[-1].linear.x > 0.0 and world.last_fields().fault_codes == ()
 
 
 def test_a_clock_jumping_back_clears_the_history_and_resumes_on_fresh_data(ros_context, executor):
@@ -298,7 +310,7 @@ def test_a_clock_jumping_back_clears_the_history_and_resumes_on_fresh_data(ros_c
     assert world.last_status("clock_jumps") == "1"
     for _ in range(10):
         world.tick(FREE)
-    assert world.twists[-1].linear.x > 0.1 and world.last_status("faults") == ""
+    assert world.twists[-1].linear.x > 0.1 and world.last_fields().fault_codes == ()
 
 
 def test_a_clock_jumping_forward_holds_on_stale_inputs_and_resumes_on_fresh_data(ros_context, executor):
@@ -313,14 +325,14 @@ def test_a_clock_jumping_forward_holds_on_stale_inputs_and_resumes_on_fresh_data
                   if seconds_of(status.header.stamp) > last_fresh_s + 4.0]
     assert after_jump
     for twist, status in after_jump:  # the first step after the jump already holds
-        faults = {kv.key: kv.value for kv in status.status[0].values}["faults"]
         assert twist.linear.x == 0.0 and twist.angular.z == 0.0
-        assert all(f"{name} stale: 5." in faults for name in ("scan", "pose", "odom"))
-    assert world.last_status("mode") == "hold" and world.last_status("clock_jumps") == "0"
+        assert status_fields(status) == PlannerStatusFields(PlannerMode.HOLD, (
+            FaultCode.SCAN_STALE, FaultCode.POSE_STALE, FaultCode.ODOM_STALE))
+    assert world.last_status("clock_jumps") == "0"
     assert world.statuses[-1].status[0].level == DiagnosticStatus.WARN
     for _ in range(5):
         world.tick(FREE)
-    assert world.last_status("faults") == "" and world.last_status("mode") == "goal"
+    assert world.last_fields() == PlannerStatusFields(PlannerMode.GOAL)
     assert world.twists[-1].linear.x == pytest.approx(0.2, abs=1e-6)
 
 
@@ -340,7 +352,7 @@ def test_nan_poses_covariances_and_goals_are_dropped_and_reported(ros_context, e
     for _ in range(5):
         world.tick(FREE, **kwargs)
     if source == "tag0":
-        assert "pose stale" in world.last_status("faults") and world.twists[-1].linear.x == 0.0
+        assert FaultCode.POSE_STALE in world.last_fields().fault_codes and world.twists[-1].linear.x == 0.0
 
 
 def test_a_goal_inside_an_obstacle_is_reported_failed_and_the_robot_stops(ros_context, executor):
@@ -349,20 +361,68 @@ def test_a_goal_inside_an_obstacle_is_reported_failed_and_the_robot_stops(ros_co
     ranges[[358, 359, 0, 1, 2]] = 2.1  # a wall 2.1 m ahead, goal 2.0 m ahead
     for _ in range(5):
         world.tick(ranges, goal_x=2.0)
-    assert world.last_status("status").startswith("failed: goal inside an obstacle")
-    assert world.last_status("mode") == "failed" and world.statuses[-1].status[0].level == DiagnosticStatus.ERROR
+    assert world.last_fields() == PlannerStatusFields(PlannerMode.FAILED, failure=GoalFailure.GOAL_BLOCKED)
+    assert world.last_status("status").startswith("failed: ")  # and the words for people
+    assert world.statuses[-1].status[0].level == DiagnosticStatus.ERROR
     assert world.twists[-1].linear.x == 0.0 and world.twists[-1].angular.z == 0.0
 
 
 def test_invalid_parameters_refuse_to_start(ros_context):
     with pytest.raises(ParameterError, match="S_m"):
-        PlannerNode(context=ros_context, parameter_overrides=[Parameter("S_m", value=3.0),
-                                                              Parameter("rho0_m", value=2.0)])
+        start(PlannerNode(context=ros_context, parameter_overrides=[Parameter("S_m", value=3.0),
+                                                                    Parameter("rho0_m", value=2.0)]))
 
 
-def test_runtime_parameter_change_is_validated(ros_context, executor):
+def test_descriptors_carry_the_declared_ranges_and_live_flags(ros_context, executor):
     world = World(ros_context, executor)
-    refused = world.planner.set_parameters([Parameter("R0_m", value=1.0)])[0]
-    assert not refused.successful and "R0_m" in refused.reason
-    accepted = world.planner.set_parameters([Parameter("algorithm", value="apf")])[0]
-    assert accepted.successful and world.planner.pipeline.params.algorithm == "apf"
+    for spec in PLANNER_PARAMETERS:
+        described = world.planner.describe_parameter(spec.name)
+        assert described.read_only is not spec.live, spec.name
+        if spec.min_value is None or spec.kind not in (int, float):
+            assert not described.floating_point_range and not described.integer_range, spec.name
+            continue
+        ranges = described.floating_point_range if spec.kind is float else described.integer_range
+        assert len(ranges) == 1, spec.name
+        assert (ranges[0].from_value, ranges[0].to_value, ranges[0].step) == (spec.min_value, spec.max_value, 0)
+    assert len(world.planner.describe_parameter("zone_min_points").integer_range) == 1
+
+
+def test_a_live_change_is_applied_in_place_keeping_pose_and_tracking(ros_context, executor):
+    world = World(ros_context, executor)
+    for _ in range(15):
+        world.tick(FREE)
+    pipeline = world.planner.pipeline
+    pose, tracker, planner = pipeline.pose, pipeline.tracker, pipeline.planner
+    estimate_xy = pose.estimate().xy.copy()
+    result = world.planner.set_parameters([Parameter("robot_speed_mps", value=0.1)])[0]
+    assert result.successful
+    assert world.planner.pipeline is pipeline and pipeline.params.robot_speed_mps == 0.1
+    assert pipeline.pose is pose and pipeline.tracker is tracker and pipeline.planner is planner
+    np.testing.assert_array_equal(pose.estimate().xy, estimate_xy)
+    world.tick(FREE)  # a rebuilt pipeline would hold here: no pose, scan or odometry yet
+    assert world.last_status("faults") == "" and world.last_status("mode") == "goal"
+    assert 0.1 <= world.twists[-1].linear.x < 0.2  # braking from 0.2 m/s within the deceleration limit
+    for _ in range(10):
+        world.tick(FREE)
+    assert world.twists[-1].linear.x == pytest.approx(0.1, abs=1e-6)
+
+
+def test_a_parameter_that_cannot_change_live_is_refused_with_the_reason(ros_context, executor):
+    world = World(ros_context, executor)
+    for name, value in (("algorithm", "apf"), ("grid_resolution_m", 0.2), ("control_period_s", 0.2)):
+        refused = world.planner.set_parameters([Parameter(name, value=value)])[0]
+        assert not refused.successful and "read-only" in refused.reason and name in refused.reason
+        assert FIXED_AT_START_UP == world.planner.describe_parameter(name).additional_constraints
+    assert world.planner.get_parameter("algorithm").value == "iapf"
+    assert world.planner.pipeline.params.algorithm == "iapf"
+
+
+def test_an_out_of_range_or_rule_breaking_change_is_refused(ros_context, executor):
+    world = World(ros_context, executor)
+    out_of_range = world.planner.set_parameters([Parameter("robot_speed_mps", value=50.0)])[0]
+    assert not out_of_range.successful and "robot_speed_mps out of range" in out_of_range.reason
+    wrong_type = world.planner.set_parameters([Parameter("zone_min_points", value=2.5)])[0]
+    assert not wrong_type.successful
+    breaks_rule = world.planner.set_parameters([Parameter("R0_m", value=1.0)])[0]
+    assert not breaks_rule.successful and "R0_m (1.0) must be greater than rho0_m" in breaks_rule.reason
+    assert world.planner.pipeline.params.robot_speed_mps == 0.2 and world.planner.pipeline.params.R0_m == 2.5

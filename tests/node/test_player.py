@@ -9,9 +9,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 
-from iapf_bringup.bag_reader import iter_bag
-from iapf_bringup.player import BagPlayer, PlaybackOptions, run
-from iapf_bringup.recorder import BagWriter
+from iapf_bringup.bags.bag_reader import iter_bag
+from iapf_bringup.bags.player import BagPlayer, PlaybackOptions, run
+from iapf_bringup.bags.recorder import BagWriter
 
 pytestmark = pytest.mark.ros
 STEPS = 10

@@ -10,8 +10,8 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 
-from iapf_bringup.recorder import BagWriteError
-from iapf_bringup.recorder_node import BagRecorderNode
+from iapf_bringup.bags.recorder import BagWriteError
+from iapf_bringup.bags.recorder_node import BagRecorderNode
 from iapf_common.parameters import ParameterError
 
 pytestmark = pytest.mark.ros

@@ -13,8 +13,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker, MarkerArray
 
-from iapf_bringup.rerun_bridge import RerunBridgeNode
-from iapf_bringup.rerun_mapping import TIMELINE
+from iapf_bringup.bags.rerun_bridge import RerunBridgeNode
+from iapf_bringup.bags.rerun_mapping import TIMELINE
 
 pytestmark = pytest.mark.ros
 START_NS = 7_000_000_000

@@ -17,6 +17,7 @@ from visualization_msgs.msg import MarkerArray
 
 from hybrid_leg_kinematics.joint_names import JOINT_NAMES, LEFT_DRIVE_WHEEL, RIGHT_DRIVE_WHEEL
 from iapf_common.parameters import ParameterError
+from iapf_common.planner_status import FaultCode, GoalFailure, PlannerMode, PlannerStatusFields
 from sim_world.sim_world_node import SimWorldNode, stamp
 
 pytestmark = pytest.mark.ros
@@ -187,10 +188,13 @@ def test_a_missing_scenario_or_bad_value_refuses_to_start(ros_context, tmp_path)
                                                                Parameter("control_period_s", value=0.05)])
 
 
-def planner_status(t_s: float, input_stamps: dict, status: str = "ok") -> DiagnosticArray:
+def planner_status(t_s: float, input_stamps: dict, fields: PlannerStatusFields = PlannerStatusFields(
+        PlannerMode.GOAL), words: str = "ok") -> DiagnosticArray:
+    """A planner status: the typed ``fields`` (the sim reads these) and ``words`` (the human-readable message)."""
     message = DiagnosticArray()
     message.header.stamp = stamp(t_s)
-    message.status = [DiagnosticStatus(name="iapf_planner", message=status, values=[
+    message.status = [DiagnosticStatus(name="iapf_planner", message=words, values=[
+        *(KeyValue(key=key, value=value) for key, value in fields.key_values().items()),
         KeyValue(key="input_stamps", value=json.dumps(input_stamps))])]
     return message
 
@@ -256,26 +260,31 @@ def test_lockstep_holds_t0_for_the_start_nodes_then_each_clock_for_the_sensors_a
 
 
 def test_a_planner_that_declares_the_goal_failed_ends_the_episode(ros_context, executor, scenario_file, tmp_path):
-    """After planner_failure_end_s of 'failed: ...' statuses: outcome goal_failed, the planner's words in the
-    summary (not a timeout); a failure that clears sooner does not end it."""
+    """After planner_failure_end_s of statuses with a ``failure``: outcome goal_failed, the failure code and the
+    planner's words in the summary (not a timeout); a failure that clears sooner does not end it."""
     summary_path = tmp_path / "summary.json"
     h = Harness(ros_context, executor, scenario_file, planner_failure_end_s=0.5, summary_path=str(summary_path))
     status = h.probe.create_publisher(DiagnosticArray, "/iapf/status", 10)
     assert h.spin_until(lambda: status.get_subscription_count() > 0)
 
-    def report(words, until_s):
+    def report(fields, until_s, words):
         while h.sim.t_s < until_s and h.sim.outcome is None:
-            status.publish(planner_status(h.sim.t_s, {}, words))
+            status.publish(planner_status(h.sim.t_s, {}, fields, words))
             h.spin_until(lambda t=h.sim.t_s: h.sim.t_s > t or h.sim.outcome is not None)
 
-    report("failed: goal inside an obstacle (12 scan points within 0.5 m of it)", until_s=0.3)
-    report("ok", until_s=1.0)
+    blocked = PlannerStatusFields(PlannerMode.FAILED, failure=GoalFailure.GOAL_BLOCKED)
+    words = "failed: goal inside an obstacle (12 scan points within 0.5 m of it)"
+    report(blocked, until_s=0.3, words=words)
+    report(PlannerStatusFields(PlannerMode.GOAL), until_s=1.0, words="ok")
     assert h.sim.outcome is None
-    report("failed: goal inside an obstacle (12 scan points within 0.5 m of it)", until_s=3.0)
+    report(PlannerStatusFields(PlannerMode.HOLD, (FaultCode.NO_SCAN,)), until_s=1.5, words="failed?")  # no failure
+    assert h.sim.outcome is None
+    report(blocked, until_s=3.0, words=words)
     assert h.sim.outcome == "goal_failed"
     summary = json.loads(summary_path.read_text())
-    assert summary["outcome"] == "goal_failed" and summary["planner_status"].startswith("failed: goal inside")
-    assert summary["sim_time_s"] < 2.0
+    assert summary["outcome"] == "goal_failed" and summary["planner_failure"] == GoalFailure.GOAL_BLOCKED
+    assert summary["planner_status"] == words
+    assert summary["sim_time_s"] < 2.5
 
 
 def test_a_sim_shut_down_before_the_episode_ends_writes_an_aborted_summary(ros_context, scenario_file, tmp_path):

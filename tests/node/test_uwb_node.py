@@ -10,6 +10,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Range
 
+from iapf_common.lifecycle import start
 from iapf_common.parameters import ParameterError
 from uwb_lidar_sim.uwb_node import UwbSimNode
 
@@ -50,7 +51,7 @@ def set_time(stamp, t_s):
 
 def make_uwb(ros_context, **overrides):
     parameters = [Parameter("use_sim_time", value=True)] + [Parameter(k, value=v) for k, v in overrides.items()]
-    return UwbSimNode(context=ros_context, parameter_overrides=parameters)
+    return start(UwbSimNode(context=ros_context, parameter_overrides=parameters))
 
 
 def standing_truth(t_s, bad_field=None):

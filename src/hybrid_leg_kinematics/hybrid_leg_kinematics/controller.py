@@ -23,7 +23,8 @@ from hybrid_leg_kinematics.geometry import LEG_NAMES, RobotGeometry, auxiliary_r
 from hybrid_leg_kinematics.joint_names import (AUX_CYLINDERS, GUIDE_STEERING, GUIDE_WHEEL, JOINT_NAMES,
                                                LEFT_DRIVE_WHEEL, MAIN_CYLINDERS, RIGHT_DRIVE_WHEEL)
 from hybrid_leg_kinematics.parallel_leg_ik import ParallelLegIk
-from hybrid_leg_kinematics.params import PARAMETERS, RULES
+from hybrid_leg_kinematics.configuration import RULES
+from hybrid_leg_kinematics.params import PARAMETERS
 from hybrid_leg_kinematics.tricycle import wheel_command_from_twist
 
 _INDEX = {name: i for i, name in enumerate(JOINT_NAMES)}

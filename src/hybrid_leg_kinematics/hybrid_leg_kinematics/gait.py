@@ -21,6 +21,8 @@ from typing import Mapping, Optional
 
 import numpy as np
 
+from iapf_common.frames import compose, constant_twist_pose, inverse, se2_exp, se2_log_twist
+
 from hybrid_leg_kinematics.geometry import LEG_NAMES, RobotGeometry, pose_matrix
 from hybrid_leg_kinematics.workspace import limit_margins
 
@@ -59,38 +61,6 @@ class GaitTargets:
     body_v_mps: float
     body_omega_radps: float
     scale: float                        # < 1 when the stride/turn limit cut the commanded twist
-
-
-def se2_exp(v_mps: float, omega_radps: float, duration_s: float) -> np.ndarray:
-    """(x, y, yaw) reached after ``duration_s`` at the body twist ``(v, omega)`` from the origin."""
-    angle = omega_radps * duration_s
-    if abs(angle) < 1e-9:
-        return np.array([v_mps * duration_s, 0.5 * v_mps * duration_s * angle, angle])
-    radius = v_mps / omega_radps
-    return np.array([radius * math.sin(angle), radius * (1.0 - math.cos(angle)), angle])
-
-
-def se2_compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Planar transform ``a * b``."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return np.array([a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2]])
-
-
-def se2_inverse(a: np.ndarray) -> np.ndarray:
-    """Planar transform ``a^-1``."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return np.array([-c * a[0] - s * a[1], s * a[0] - c * a[1], -a[2]])
-
-
-def se2_log_twist(displacement: np.ndarray, duration_s: float) -> tuple[float, float, float]:
-    """Constant body twist ``(vx, vy, omega)`` that moves by ``displacement`` in ``duration_s``."""
-    x, y, angle = displacement
-    if abs(angle) < 1e-9:
-        return x / duration_s, y / duration_s, angle / duration_s
-    half = 0.5 * angle
-    factor = half / math.tan(half)
-    vx, vy = factor * x + half * y, -half * x + factor * y
-    return vx / duration_s, vy / duration_s, angle / duration_s
 
 
 def minimum_jerk(s: float) -> float:
@@ -182,7 +152,7 @@ class SteppingGait:
 
     def _hip_displacement(self) -> np.ndarray:
         half = self.params.half_period_s
-        return se2_compose(se2_exp(*self._xi_previous, 0.5 * half), se2_exp(*self._xi, 0.5 * half))
+        return compose(se2_exp(*self._xi_previous, 0.5 * half), se2_exp(*self._xi, 0.5 * half))
 
     def _targets(self, tau_s: float) -> GaitTargets:
         if self._support is None:
@@ -191,8 +161,8 @@ class SteppingGait:
         half = self.params.half_period_s
         displacement = self._hip_displacement()
         vx, _lateral, omega = se2_log_twist(displacement, half)
-        hip_now = _constant_twist_pose(displacement, tau_s / half)
-        support_offset = se2_compose(se2_inverse(hip_now), self._offsets[self._support])
+        hip_now = constant_twist_pose(displacement, tau_s / half)
+        support_offset = compose(inverse(hip_now), self._offsets[self._support])
         swing = self._swing_leg()
         advance, lift_share = swing_profile(tau_s, self.params)
         start, end = self._offsets[swing], se2_exp(*self._xi, 0.5 * half)
@@ -201,16 +171,6 @@ class SteppingGait:
         poses = {self._support: arch_pose_from_offset(self.home_poses[self._support], support_offset, 0.0),
                  swing: arch_pose_from_offset(self.home_poses[swing], swing_offset, lift)}
         return GaitTargets(poses, {self._support: 0.0, swing: lift}, self._support, vx, omega, self._scale)
-
-
-def _constant_twist_pose(displacement: np.ndarray, share: float) -> np.ndarray:
-    """Pose after ``share`` of the constant-twist motion that ends at ``displacement``."""
-    vx, vy, omega = se2_log_twist(displacement, 1.0)
-    angle = omega * share
-    if abs(omega) < 1e-9:
-        return np.array([vx * share, vy * share, angle])
-    s, c = math.sin(angle), math.cos(angle)
-    return np.array([(vx * s - vy * (1.0 - c)) / omega, (vx * (1.0 - c) + vy * s) / omega, angle])
 
 
 def gait_violations(geometry: RobotGeometry, params: GaitParams, samples: int = 21) -> list[str]:

@@ -12,8 +12,7 @@ No pinocchio here: this module is shared with the simulator.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -83,19 +82,6 @@ class RobotGeometry:
                 g["universal_joint_max_angle_rad"])
         size = (g["platform_size_x_m"], g["platform_size_y_m"], g["platform_thickness_m"])
         return cls(size, legs, tricycle)
-
-
-def load_robot_geometry(path: Optional[str | Path] = None) -> RobotGeometry:
-    """Read and validate ``config/robot_geometry.yaml`` (or ``path``); ParameterError when invalid."""
-    from iapf_common.parameters import load_ros_params_file, validate
-    from iapf_common.paths import config_file
-
-    from hybrid_leg_kinematics.params import GEOMETRY_PARAMETERS, GEOMETRY_RULES
-
-    source = config_file("robot_geometry.yaml") if path is None else Path(path)
-    values = load_ros_params_file(source, "hybrid_leg_kinematics")
-    geometry_values = {k: v for k, v in values.items() if k.startswith("geometry.")}
-    return RobotGeometry.from_values(validate(GEOMETRY_PARAMETERS, geometry_values, GEOMETRY_RULES))
 
 
 def _ring_points(radius_m: float, angles_rad: np.ndarray) -> np.ndarray:

@@ -7,9 +7,11 @@ clock, sim time) whenever wheel mode has had no command for ``cmd_vel_timeout_s`
 (geometry_msgs/PoseArray: hip platform, foot arch, wheel arch), ``/legs/markers`` (visualization_msgs/MarkerArray)
 and ``/legs/body_twist`` (geometry_msgs/TwistStamped: the body twist the commanded joints produce). Mode by the
 ``mode`` parameter or the ``~/set_foot_mode`` service (std_srvs/SetBool). ``body_height_m`` and the other
-non-read-only parameters can be changed at runtime (``ros2 param set``): the change is validated with the
-package's ParameterSpec schema and rules and refused with the reason when invalid. The geometry comes from
+live parameters can be changed at runtime (``ros2 param set``): the change is validated with the
+package's ParameterSpec schema and rules and refused with the reason when invalid; the others are read-only. The geometry comes from
 ``config/robot_geometry.yaml`` unless ``geometry.*`` parameters are given.
+A managed node (:mod:`iapf_common.lifecycle`): it publishes only while active; deactivate publishes the joint
+command of a zero twist first.
 """
 from __future__ import annotations
 
@@ -17,27 +19,27 @@ import dataclasses
 
 from geometry_msgs.msg import Point, Pose, PoseArray, Twist, TwistStamped
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 from visualization_msgs.msg import Marker, MarkerArray
 
+from iapf_common.lifecycle import ManagedNode
 from iapf_common.node_main import main_for
-from iapf_common.node_parameters import declare_and_validate
 from iapf_common.parameters import load_ros_params_file
 from iapf_common.paths import config_file
 
 from hybrid_leg_kinematics.controller import ControlOutput, KinematicsController
 from hybrid_leg_kinematics.joint_names import JOINT_NAMES
-from hybrid_leg_kinematics.params import GEOMETRY_PARAMETERS, NODE_PARAMETERS, RULES
+from hybrid_leg_kinematics.configuration import RULES
+from hybrid_leg_kinematics.params import GEOMETRY_PARAMETERS, NODE_PARAMETERS
 
 NODE_NAME = "hybrid_leg_kinematics"
 
 
 def _specs_with_geometry_file():
-    values = load_ros_params_file(config_file("robot_geometry.yaml"), NODE_NAME)
+    values = load_ros_params_file(config_file("robot_geometry.yaml", "hybrid_leg_kinematics"), NODE_NAME)
     return tuple(dataclasses.replace(spec, default=spec.coerce(values.get(spec.name, spec.default)))
                  for spec in GEOMETRY_PARAMETERS) + NODE_PARAMETERS
 
@@ -54,26 +56,44 @@ def _point(xyz) -> Point:
     return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
 
 
-class KinematicsNode(Node):
-    """The kinematics node; ``kwargs`` go to rclpy's Node (context, parameter_overrides, cli_args...)."""
+class KinematicsNode(ManagedNode):
+    """The kinematics node, a managed node (:mod:`iapf_common.lifecycle`): configure validates the parameters
+    and builds the controller, publishers, subscription and service; activate starts the control timer and the
+    answers to ``/cmd_vel``; deactivate publishes the joint command of a zero twist and stops them.
+    ``kwargs`` go to rclpy's Node (context, parameter_overrides, cli_args...)."""
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        values = declare_and_validate(self, _specs_with_geometry_file(), RULES)
+        self.controller: KinematicsController | None = None
+
+    def configure(self) -> None:
+        values = self.parameter_values(_specs_with_geometry_file(), RULES)
         self.controller = KinematicsController(values)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
         self.joint_publisher = self.create_publisher(JointState, "/joint_commands", 10)
         self.pose_publisher = self.create_publisher(PoseArray, "/legs/poses", 10)
         self.marker_publisher = self.create_publisher(MarkerArray, "/legs/markers", 10)
         self.twist_publisher = self.create_publisher(TwistStamped, "/legs/body_twist", 10)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd_vel, 10)
         self.create_service(SetBool, "~/set_foot_mode", self._on_set_foot_mode)
-        self.create_timer(1.0 / values["control_rate_hz"], self._on_timer)
+        self._control_period_s = 1.0 / values["control_rate_hz"]
         self._frame_id = values["frame_id"]
         self._visualization_period_s = 1.0 / values["visualization_rate_hz"]
         self._last_publish_s = None
         self._last_visualization_s = None
         self._last_warnings: tuple[str, ...] = ()
+        self.add_post_set_parameters_callback(self._on_parameters_set)  # last: a failed configure added none
+
+    def activate(self) -> None:
+        self.create_timer(self._control_period_s, self._on_timer)
+
+    def deactivate(self) -> None:
+        """Stop the robot: the joint command of a zero twist before the output stops."""
+        self.controller.set_command(self._now_s(), 0.0, 0.0)
+        self._publish()
+
+    def cleanup(self) -> None:
+        self.remove_post_set_parameters_callback(self._on_parameters_set)
+        self.controller = None
 
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -83,6 +103,8 @@ class KinematicsNode(Node):
         self.controller.update_values({p.name: p.value for p in parameters if p.name in self.controller.values})
 
     def _on_cmd_vel(self, msg: Twist) -> None:
+        if not self.active:
+            return
         try:
             self.controller.set_command(self._now_s(), msg.linear.x, msg.angular.z)
         except ValueError as error:

@@ -20,8 +20,8 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from iapf_bringup.bag_to_rrd import convert, how_to_open
-from iapf_bringup.launch_graph import guidance_overrides, run
+from iapf_bringup.bags.bag_to_rrd import convert, how_to_open
+from iapf_bringup.launch.launch_graph import guidance_overrides, run
 from iapf_common.cli import run_command
 from sim_world.scenario import ScenarioError
 

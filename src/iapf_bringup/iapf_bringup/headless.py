@@ -21,22 +21,25 @@ controller holds only sensor messages (odometry, UWB fixes, scans, the goal mess
 """
 from __future__ import annotations
 
+import copy
+import functools
 import math
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from iapf_common.parameters import load_ros_params_file, validate
+from iapf_common.parameters import build, load_ros_params_file, validate
 from iapf_common.paths import config_file
-from iapf_planner.dwa import DwaLimits, DwaParams, DwaPlanner
-from iapf_planner.occupancy_grid import GridGeometry, SiteMap
+from iapf_planner.baselines.dwa import DwaLimits, DwaParams, DwaPlanner
+from iapf_planner.guidance.occupancy_grid import GridGeometry, SiteMap
 from iapf_common.robot import load_robot_values
 from iapf_planner.params import PlannerParams, planner_values
 from iapf_planner.pipeline import NavigationPipeline, ScanReading
 from sim_world.odometry import OdometryNoise, WheelOdometry
-from sim_world.params import SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
+from sim_world.params import ODOMETRY_PREFIX, SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
 from sim_world.robot import RobotState
 from sim_world.runner import EpisodeResult, run_episode
 from sim_world.scenario import Scenario, with_robot
@@ -44,7 +47,8 @@ from sim_world.site_map import site_map
 from sim_world.world import World
 from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
 from uwb_lidar_sim.params import LIDAR_PARAMETERS, LIDAR_RULES, UWB_PARAMETERS, UWB_RULES, anchors_xy
-from uwb_lidar_sim.uwb_model import RangeMeasurement, UwbConfig, UwbRangingModel, measure_tags, solve_position
+from uwb_lidar_sim.multilateration import solve_position
+from uwb_lidar_sim.uwb_ranging import RangeMeasurement, UwbConfig, UwbRangingModel, measure_tags
 from uwb_lidar_sim.world_inputs import extrapolate_pose, pedestrian_index
 
 _TICK_SLACK_S = 1e-9
@@ -75,8 +79,16 @@ class HeadlessConfig:
     robot: dict[str, Any] = field(default_factory=dict)
 
 
-def _file_values(file_name: str, node_name: str) -> dict[str, Any]:
-    return load_ros_params_file(config_file(file_name), node_name)
+def _file_values(node_name: str, package: str) -> dict[str, Any]:
+    path = Path(config_file(f"{node_name}.yaml", package))
+    return copy.deepcopy(_parsed_file(path, path.stat().st_mtime_ns, node_name))
+
+
+@functools.lru_cache(maxsize=32)
+def _parsed_file(path: Path, _mtime_ns: int, node_name: str) -> dict[str, Any]:
+    """One parse per file version: an episode would spend a tenth of its time in the YAML parser otherwise.
+    Callers get a deep copy."""
+    return load_ros_params_file(path, node_name)
 
 
 def load_config(scenario: Scenario, planner_overrides: Optional[Mapping[str, Any]] = None,
@@ -89,14 +101,14 @@ def load_config(scenario: Scenario, planner_overrides: Optional[Mapping[str, Any
     repeated runs of one world can draw other noise. Raises ParameterError for bad values.
     """
     robot_values = load_robot_values(robot or scenario.robot_description)
-    given = {**_file_values("iapf_planner.yaml", "iapf_planner"), **robot_values, **scenario.planner_overrides,
+    given = {**_file_values("iapf_planner", "iapf_planner"), **robot_values, **scenario.planner_overrides,
              **dict(planner_overrides or {})}
     seeded = {} if seed is None else {"seed": int(seed)}
     return HeadlessConfig(
         planner=planner_values(given),
-        lidar=validate(LIDAR_PARAMETERS, {**_file_values("lidar_sim.yaml", "lidar_sim"), **seeded}, LIDAR_RULES),
-        uwb=validate(UWB_PARAMETERS, {**_file_values("uwb_sim.yaml", "uwb_sim"), **seeded}, UWB_RULES),
-        sim_world=validate(SIM_WORLD_PARAMETERS, {**_file_values("sim_world.yaml", "sim_world"), **seeded},
+        lidar=validate(LIDAR_PARAMETERS, {**_file_values("lidar_sim", "uwb_lidar_sim"), **seeded}, LIDAR_RULES),
+        uwb=validate(UWB_PARAMETERS, {**_file_values("uwb_sim", "uwb_lidar_sim"), **seeded}, UWB_RULES),
+        sim_world=validate(SIM_WORLD_PARAMETERS, {**_file_values("sim_world", "sim_world"), **seeded},
                            SIM_WORLD_RULES),
         robot=robot_values,
     )
@@ -104,9 +116,7 @@ def load_config(scenario: Scenario, planner_overrides: Optional[Mapping[str, Any
 
 def odometry_noise(sim_world_values: Mapping[str, Any]) -> OdometryNoise:
     """The sim_world node's odometry noise parameters (slip ratios, yaw-rate bias)."""
-    return OdometryNoise(linear_slip_ratio=sim_world_values["odom_linear_slip_ratio"],
-                         angular_slip_ratio=sim_world_values["odom_angular_slip_ratio"],
-                         yaw_rate_bias_radps=sim_world_values["odom_yaw_rate_bias_radps"])
+    return build(OdometryNoise, sim_world_values, ODOMETRY_PREFIX)
 
 
 class _Ticker:
@@ -145,10 +155,10 @@ class HeadlessSensors:
 
     def __init__(self, scenario: Scenario, config: HeadlessConfig):
         self._dt_s = scenario.dt_s
-        self.lidar = LidarModel(LidarConfig.from_params(config.lidar), seed=config.lidar["seed"])
+        self.lidar = LidarModel(build(LidarConfig, config.lidar), seed=config.lidar["seed"])
         self._lidar_ticks = _Ticker(config.lidar["rate_hz"])
         self._anchors_xy = anchors_xy(config.uwb)
-        self._uwb_config = UwbConfig.from_params(config.uwb)
+        self._uwb_config = build(UwbConfig, config.uwb)
         self._tags = [UwbRangingModel(self._anchors_xy, self._uwb_config, seed=[config.uwb["seed"], tag])
                       for tag in (0, 1)]
         self._uwb_ticks = _Ticker(config.uwb["rate_hz"])
@@ -206,7 +216,7 @@ class HeadlessSensors:
 
 
 class TimedGuidance:
-    """Wraps the pipeline's :class:`~iapf_planner.guidance.GlobalGuidance` and adds up the wall and CPU time of
+    """Wraps the pipeline's :class:`~iapf_planner.guidance.global_guidance.GlobalGuidance` and adds up the wall and CPU time of
     its grid updates (``on_scan``) and steps (``step``: replanning and target choice); everything else is
     delegated."""
 
@@ -308,8 +318,8 @@ def make_pipeline(planner_values: Mapping[str, Any], local_planner: str = "pipel
                   dwa_overrides: Optional[Mapping[str, Any]] = None) -> NavigationPipeline:
     """The planner node's pipeline from validated planner values, with its local planner chosen.
 
-    ``"pipeline"``: the pipeline's own :class:`~iapf_planner.planner.Planner` (APF or IAPF by the
-    ``algorithm`` value); ``"dwa"``: a :class:`~iapf_planner.dwa.DwaPlanner` (``dwa_overrides`` over the DWA
+    ``"pipeline"``: the pipeline's own :class:`~iapf_planner.potential.planner.Planner` (APF or IAPF by the
+    ``algorithm`` value); ``"dwa"``: a :class:`~iapf_planner.baselines.dwa.DwaPlanner` (``dwa_overrides`` over the DWA
     defaults, limits from the planner values), so pose fusion, scan points, watchdogs and the goal handling
     stay the pipeline's for both.
     """

@@ -3,7 +3,7 @@
 Compiling them all takes about 12 s; without this step the first demo, test run or node start after a fresh
 clone spends that time inside its first scans and steps. One short headless episode of the experiment arena
 (polygons, walls, a pedestrian, three UWB anchors, the guided planner) and one UWB solve with a spare anchor
-call every kernel once.
+call every kernel once; the evasion's rollouts are called directly (an all-colliding fallback is rare).
 
 Usage: ``python -m iapf_bringup.precompile``
 """
@@ -15,8 +15,9 @@ import time
 import numpy as np
 
 from iapf_common.paths import config_file
+from iapf_planner.safety.evasion import EvasionLimits, first_contacts, times_to_collision
 from sim_world.scenario import load_scenario
-from uwb_lidar_sim.uwb_model import solve_position
+from uwb_lidar_sim.multilateration import solve_position
 
 from iapf_bringup.headless import grid_overrides, run_headless
 
@@ -25,10 +26,13 @@ WARM_UP_SIM_S = 3.0
 
 def main() -> int:
     began = time.perf_counter()
-    scenario = load_scenario(config_file("scenarios/experiment_arena.yaml"))
+    scenario = load_scenario(config_file("scenarios/experiment_arena.yaml", "sim_world"))
     run_headless(scenario, "iapf_guided", grid_overrides(scenario), timeout_s=WARM_UP_SIM_S)
     anchors_xy = np.array([[0.0, 0.0], [15.5, 0.0], [0.0, 25.0], [15.5, 25.0]])
     solve_position(anchors_xy, np.hypot(*(anchors_xy - [5.0, 7.0]).T) + [0.0, 0.0, 0.0, 2.0], 0.1, 3.0)
+    limits = EvasionLimits(0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    for rollouts in (first_contacts, times_to_collision):
+        rollouts(limits.primitives(), 0.0, 0.0, np.ones((1, 2)), np.zeros((1, 2)), limits)
     print(f"numba kernels compiled and cached in {time.perf_counter() - began:.1f} s")
     return 0
 

@@ -10,7 +10,7 @@ Exit codes (README, "Exit codes"):
        recording that cannot start, a node that refused to start
 3      the episode ended without reaching the goal (timeout, collision, out of bounds)
 4      a node failed: a required node died during the episode, or a node ended with an error
-5      the planner declared the goal failed (``failed: ...`` in ``/iapf/status``, e.g. a goal inside an obstacle)
+5      the planner declared the goal failed (``failure`` in ``/iapf/status``, e.g. a goal inside an obstacle)
 130    interrupted (Ctrl-C, SIGINT)
 =====  ===================================================================================================
 
@@ -137,7 +137,8 @@ def _range(spec: ParameterSpec) -> str:
 def node_help(prog: str, description: str, specs: Sequence[ParameterSpec],
               file_values: Mapping[str, Any], params_file: Optional[Path]) -> str:
     """The ``--help`` text of a node: usage, what it does, and every ROS parameter with its default, range,
-    read-only flag and description (and the value the node's params file sets, where it differs)."""
+    live flag ("fixed at start-up" when not live) and description (and the value the node's params file
+    sets, where it differs)."""
     lines = [f"usage: {prog} [-h] [--ros-args [--params-file FILE] [-p NAME:=VALUE] [-r FROM:=TO] ...]", ""]
     summary = plain_text((description or "").strip().split("\n\n")[0])
     lines += textwrap.wrap(summary, 100) + [""]
@@ -147,7 +148,7 @@ def node_help(prog: str, description: str, specs: Sequence[ParameterSpec],
     lines += ["", f"ROS parameters (name = default [range]{where}):"]
     for spec in specs:
         head = f"  {spec.name} = {spec.default!r}"
-        extras = [text for text in (_range(spec), "read-only" if spec.read_only else "") if text]
+        extras = [text for text in (_range(spec), "" if spec.live else "fixed at start-up") if text]
         if spec.name in file_values and file_values[spec.name] != spec.default:
             extras.append(f"params file: {file_values[spec.name]!r}")
         lines.append(head + (f"  ({'; '.join(extras)})" if extras else ""))

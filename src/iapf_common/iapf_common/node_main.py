@@ -3,7 +3,10 @@
 ``run_node(MyNode)`` behaves like an ``ros2 run`` target: it passes ``sys.argv`` (with ``--ros-args``,
 ``--params-file``, ``-r`` remaps, ``-p`` overrides) to rclpy, spins until Ctrl-C or ``SIGTERM``, and exits
 with status 2 and one clear log line when the node's parameters are invalid, or when a ``--params-file`` holds
-no section for the node (:mod:`iapf_common.params_files`). ``-h`` / ``--help`` prints the node's usage and ROS
+no section for the node (:mod:`iapf_common.params_files`). A managed node (:mod:`iapf_common.lifecycle`) is
+configured and activated before it spins (Nav2's lifecycle manager ``autostart``), so a bad parameter fails its
+configure with the same line and status; ``--ros-args -p autostart:=false`` leaves it unconfigured, for the
+standard lifecycle services (``/<node>/change_state``) to drive. ``-h`` / ``--help`` prints the node's usage and ROS
 parameters and exits 0 without starting anything. A node that sets ``exit_status`` (e.g. a recorder that lost
 messages) exits with it.
 """
@@ -18,6 +21,7 @@ from rclpy.node import Node
 from rclpy._rclpy_pybind11 import RCLError
 
 from iapf_common.cli import EXIT_USAGE, node_help, one_line, wants_help
+from iapf_common.lifecycle import autostart, start
 from iapf_common.parameters import ParameterError, ParameterSpec, load_ros_params_file
 from iapf_common.params_files import check_node_sections, params_files
 from iapf_common.paths import config_dir
@@ -29,7 +33,7 @@ Specs = Union[Sequence[ParameterSpec], Callable[[], Sequence[ParameterSpec]]]
 def help_text(make_node: Callable[..., Node], name: str, parameters: Specs) -> str:
     """The node's ``--help``: usage, the first paragraph of its module docstring, its parameters."""
     specs = parameters() if callable(parameters) else parameters
-    params_file = config_dir() / f"{name}.yaml"
+    params_file = config_dir(make_node.__module__.partition(".")[0]) / f"{name}.yaml"
     file_values = load_ros_params_file(params_file, name) if params_file.is_file() else {}
     description = sys.modules[make_node.__module__].__doc__ or ""
     return node_help(name, description, list(specs), file_values, params_file if params_file.is_file() else None)
@@ -53,6 +57,8 @@ def run_node(make_node: Callable[..., Node], args: Optional[Sequence[str]] = Non
     spinning = False
     try:
         node = make_node()
+        if autostart(node, getattr(node, "_parameter_overrides", {})):
+            start(node)
         check_node_sections(params_files(argv), node.get_fully_qualified_name())
         executor = SingleThreadedExecutor()
         executor.add_node(node)

@@ -1,14 +1,19 @@
 """Parameter schemas: one declaration per parameter, validated once, shared by nodes and headless runs.
 
 A package declares its parameters once, as the typed fields of a frozen dataclass made with
-:func:`parameter` (default, description, range, unit, and optionally a :class:`Derivation`: a default computed
-from other parameters by a documented rule, e.g. the robot description) and :func:`group` (a nested dataclass
-whose names share a prefix, ``robot.radius_m``). :func:`parameter_specs` turns the class into
-:class:`ParameterSpec` rows, :func:`build` turns validated values into an instance. Cross-parameter rules are
-functions, most of them made by the factories :func:`less_than`, :func:`at_most`, :func:`greater_than`. The ROS
-node declares the rows with descriptors (:mod:`iapf_common.node_parameters`); the headless tools read the same
-ROS parameter YAML files with :func:`load_ros_params_file`. Bad values are rejected with every problem listed,
-never clamped.
+:func:`parameter` (default, description, range, unit, whether it may change while the node runs (``live``),
+and optionally a :class:`Derivation`: a default computed from other parameters by a documented rule, e.g. the
+robot description) and :func:`group` (a nested dataclass whose names share a prefix, ``robot.radius_m``).
+The dataclass is then the configuration its core takes: its field defaults are the declared defaults, there
+is no second copy. :func:`parameter_specs` turns the class into :class:`ParameterSpec` rows, :func:`build`
+turns validated values into an instance. Cross-parameter rules are functions, most of them made by the
+factories :func:`less_than` (``a < b``), :func:`at_most` (``min <= max``), :func:`greater_than`,
+:func:`at_least`. The ROS node declares the rows with descriptors (:mod:`iapf_common.node_parameters`); the
+headless tools read the same ROS parameter YAML files with :func:`load_ros_params_file`. Bad values are
+rejected with every problem listed, never clamped.
+
+A parameter that is not ``live`` is fixed once the node has started (topic wiring, periods, sizes, the
+algorithm, state that a change would invalidate): its ROS descriptor is read-only and a change is refused.
 
 Precedence of a value: given explicitly (a params file, ``-p``, an override) > derived (when the spec has a
 derivation) > the declared default.
@@ -57,7 +62,8 @@ def same_as(source: str) -> Derivation:
 @dataclass(frozen=True)
 class ParameterSpec:
     """One parameter: its name (dotted for nested YAML keys), default, description and admissible values;
-    ``derived`` computes the default from other parameters (see :class:`Derivation`)."""
+    ``live``: the running node applies a change in place (else a change is refused, the value is fixed at
+    start-up); ``derived`` computes the default from other parameters (see :class:`Derivation`)."""
 
     name: str
     default: Any
@@ -65,7 +71,7 @@ class ParameterSpec:
     min_value: Optional[float] = None
     max_value: Optional[float] = None
     choices: Optional[Sequence[Any]] = None
-    read_only: bool = False
+    live: bool = True
     unit: str = ""
     derived: Optional[Derivation] = None
 
@@ -188,9 +194,9 @@ ParameterSet = TypeVar("ParameterSet")
 
 def parameter(default: Any, description: str, *, min_value: Optional[float] = None,
               max_value: Optional[float] = None, choices: Optional[Sequence[Any]] = None, unit: str = "",
-              read_only: bool = False, derived: Optional[Derivation] = None) -> Any:
+              live: bool = True, derived: Optional[Derivation] = None) -> Any:
     """A dataclass field declaring one parameter (its name is the field's name, its type the default's)."""
-    spec = ParameterSpec("", default, description, min_value, max_value, choices, read_only, unit, derived)
+    spec = ParameterSpec("", default, description, min_value, max_value, choices, live, unit, derived)
     return dataclasses.field(default=default, metadata={_SPEC_KEY: spec})
 
 
@@ -266,8 +272,9 @@ def load_ros_params_file(path: str | Path, node_name: Optional[str]) -> dict[str
 
 def parameter_table(specs: Iterable[ParameterSpec], values: Optional[Mapping[str, Any]] = None) -> str:
     """A markdown table of the parameters: name, default (or the value in ``values``: a derived default for a
-    given robot), range or choices, unit, and the description with the derivation rule."""
-    rows = ["| name | default | range | unit | meaning |", "|---|---|---|---|---|"]
+    given robot), range or choices, unit, live (changeable while the node runs) and the description with the
+    derivation rule."""
+    rows = ["| name | default | range | unit | live | meaning |", "|---|---|---|---|---|---|"]
     for spec in specs:
         value = spec.default if values is None else values[spec.name]
         if spec.choices is not None:
@@ -277,7 +284,8 @@ def parameter_table(specs: Iterable[ParameterSpec], values: Optional[Mapping[str
         else:
             admissible = ""
         meaning = spec.description + (f" **Derived:** {spec.derived.rule}." if spec.derived else "")
-        rows.append(f"| `{spec.name}` | {_number(value)} | {admissible} | {spec.unit} | {meaning} |")
+        live = "yes" if spec.live else "no"
+        rows.append(f"| `{spec.name}` | {_number(value)} | {admissible} | {spec.unit} | {live} | {meaning} |")
     return "\n".join(rows) + "\n"
 
 

@@ -31,18 +31,18 @@ class RobotDescription:
     """Footprint and limits of the robot (magnitudes; reverse driving up to the same speed)."""
 
     radius_m: float = parameter(0.5, "Footprint radius: the robot is a disc of this radius about base_link "
-                                "(Table 1: 0.5 m).", min_value=0.05, max_value=5.0, unit="m", read_only=True)
+                                "(Table 1: 0.5 m).", min_value=0.05, max_value=5.0, unit="m", live=False)
     max_speed_mps: float = parameter(1.0, "Top linear speed.", min_value=0.01, max_value=20.0, unit="m/s",
-                                     read_only=True)
+                                     live=False)
     max_accel_mps2: float = parameter(1.0, "Linear acceleration limit when speeding up.", min_value=0.01,
-                                      max_value=50.0, unit="m/s^2", read_only=True)
+                                      max_value=50.0, unit="m/s^2", live=False)
     max_decel_mps2: float = parameter(1.0, "Braking limit: the deceleration the robot can always achieve "
                                       "(stopping distances are computed with it).", min_value=0.01,
-                                      max_value=50.0, unit="m/s^2", read_only=True)
+                                      max_value=50.0, unit="m/s^2", live=False)
     max_turn_rate_radps: float = parameter(2.0, "Turn-rate limit.", min_value=0.01, max_value=50.0,
-                                           unit="rad/s", read_only=True)
+                                           unit="rad/s", live=False)
     max_angular_accel_radps2: float = parameter(4.0, "Angular acceleration limit.", min_value=0.01,
-                                                max_value=500.0, unit="rad/s^2", read_only=True)
+                                                max_value=500.0, unit="rad/s^2", live=False)
 
 
 ROBOT_PARAMETERS = parameter_specs(RobotDescription, ROBOT_PREFIX)
@@ -55,9 +55,9 @@ def robot_file(name_or_path: str) -> Path:
         if not path.is_file():
             raise ParameterError(f"robot description file {path} does not exist")
         return path
-    candidate = config_dir() / "robots" / f"{name_or_path}.yaml"
+    candidate = config_dir("iapf_common") / "robots" / f"{name_or_path}.yaml"
     if not candidate.is_file():
-        known = sorted(item.stem for item in (config_dir() / "robots").glob("*.yaml"))
+        known = sorted(item.stem for item in (config_dir("iapf_common") / "robots").glob("*.yaml"))
         raise ParameterError(f"unknown robot {name_or_path!r}: known robots are {known} (config/robots/), "
                              "or give a .yaml path")
     return candidate

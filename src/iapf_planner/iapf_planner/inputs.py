@@ -6,7 +6,7 @@ arrives: it converts it to a :class:`Reading` and queues it, and before each ste
 feeds everything queued sorted by stamp and, within one stamp, in :data:`KINDS` order (the headless loop's:
 odometry, UWB Tag0, goal, UWB Tag1, scan), arrival order last. A step then depends only on which readings
 came before it, not on how they interleaved, and a recorded run can be re-run exactly from its bag
-(:mod:`iapf_bringup.bag_replan` feeds the same queue).
+(:mod:`iapf_bringup.bags.bag_replan` feeds the same queue).
 
 The converters read message fields by name only (duck typing), so they take rclpy messages and the ones
 ``mcap_ros2`` decodes from a bag alike; no message types are imported here.
@@ -20,7 +20,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from iapf_common.frames import yaw_from_quaternion
-from iapf_planner.occupancy_grid import GridGeometry, SiteMap
+from iapf_planner.guidance.occupancy_grid import GridGeometry, SiteMap
 from iapf_planner.pipeline import NavigationPipeline, ScanReading
 
 KINDS = ("odom", "tag0", "goal", "tag1", "scan")

@@ -42,34 +42,34 @@ class GuidanceParams:
 
     guidance_enabled: bool = parameter(False, "Global guidance (Section 7's IAPF + A* hybrid): attract the IAPF "
                                        "to a carrot on a global path over an occupancy grid of the scans when the "
-                                       "goal is out of clear sight. Off = the paper's IAPF alone.")
+                                       "goal is out of clear sight. Off = the paper's IAPF alone.", live=False)
     guidance_use_map: bool = parameter(False, "Seed the guidance grid with the site map on /map "
                                        "(nav_msgs/OccupancyGrid, as Nav2's static layer) when one arrives; the "
                                        "scans keep updating it. Off = the grid is built from the scans alone, "
-                                       "unknown space optimistic.")
+                                       "unknown space optimistic.", live=False)
     grid_origin_x_m: float = parameter(-5.0, "Occupancy grid: x of its lower-left corner in map.",
-                                       min_value=-1e4, max_value=1e4, unit="m")
+                                       min_value=-1e4, max_value=1e4, unit="m", live=False)
     grid_origin_y_m: float = parameter(-5.0, "Occupancy grid: y of its lower-left corner in map.",
-                                       min_value=-1e4, max_value=1e4, unit="m")
+                                       min_value=-1e4, max_value=1e4, unit="m", live=False)
     grid_width_m: float = parameter(30.0, "Occupancy grid: extent along x.", min_value=1.0, max_value=500.0,
-                                    unit="m")
+                                    unit="m", live=False)
     grid_height_m: float = parameter(35.0, "Occupancy grid: extent along y.", min_value=1.0, max_value=500.0,
-                                     unit="m")
+                                     unit="m", live=False)
     grid_resolution_m: float = parameter(0.1, "Occupancy grid: cell size.", min_value=0.02, max_value=1.0,
-                                         unit="m", derived=proportional("S_m", 0.1))
+                                         unit="m", derived=proportional("S_m", 0.1), live=False)
     grid_log_odds_hit: float = parameter(0.85, "Log-odds added to the cell of a lidar return.",
-                                         min_value=0.01, max_value=10.0)
+                                         min_value=0.01, max_value=10.0, live=False)
     grid_log_odds_miss: float = parameter(-0.4, "Log-odds added to each cell a beam crosses before its return.",
-                                          min_value=-10.0, max_value=-0.01)
+                                          min_value=-10.0, max_value=-0.01, live=False)
     grid_log_odds_min: float = parameter(-2.0, "Lower clamp of the log-odds (bounds how long a freed cell takes "
-                                         "to read occupied again).", min_value=-20.0, max_value=-0.01)
+                                         "to read occupied again).", min_value=-20.0, max_value=-0.01, live=False)
     grid_log_odds_max: float = parameter(3.5, "Upper clamp of the log-odds (bounds how long a moving obstacle's "
-                                         "trace takes to clear).", min_value=0.01, max_value=20.0)
+                                         "trace takes to clear).", min_value=0.01, max_value=20.0, live=False)
     grid_occupied_log_odds: float = parameter(0.6, "A cell is occupied above this log-odds.", min_value=0.01,
-                                              max_value=20.0)
+                                              max_value=20.0, live=False)
     guidance_clearance_penalty: float = parameter(10.0, "Extra cost factor of a cell at the robot radius from "
                                                   "an obstacle, falling linearly to 0 at robot radius + S_m.",
-                                                  min_value=0.0, max_value=100.0)
+                                                  min_value=0.0, max_value=100.0, live=False)
     guidance_unknown_penalty: float = parameter(0.2, "Extra cost factor of an unknown cell (unknown space is "
                                                 "traversable, a little dearer than known free space).",
                                                 min_value=0.0, max_value=100.0)
@@ -105,18 +105,18 @@ class PlannerParams:
     profile: str = parameter("robot", "Where the defaults come from: 'robot' = derived from the robot "
                              "description (README, 'Parameters from the robot'), 'paper' = Table 1 and the paper's "
                              "constant V_rob (config/profiles/paper.yaml). Values set explicitly win over both.",
-                             choices=PROFILES, read_only=True)
+                             choices=PROFILES, live=False)
     algorithm: str = parameter("iapf", "Planner: 'apf' = classic APF (Eqs 1-8), 'iapf' = improved APF "
                                "(Eqs 9-12, 17, 19-26 and the symmetric dynamic virtual target).",
-                               choices=("apf", "iapf"))
+                               choices=("apf", "iapf"), live=False)
     control_period_s: float = parameter(0.1, "Planner step period (the paper's sampling time).", min_value=0.01,
-                                        max_value=1.0, unit="s", read_only=True)
+                                        max_value=1.0, unit="s", live=False)
     S_m: float = parameter(1.0, "Minimum safe collision distance S: radius of the safety circle for the virtual "
                            "target tangents, and the clearance that releases the virtual target (Table 1).",
                            min_value=0.01, max_value=20.0, unit="m",
-                           derived=proportional(ROBOT_PREFIX + "radius_m", 2.0))
+                           derived=proportional(ROBOT_PREFIX + "radius_m", 2.0), live=False)
     rho0_m: float = parameter(2.0, "Influence range rho0 of an obstacle's repulsive field (Table 1).",
-                              min_value=0.02, max_value=40.0, unit="m", derived=proportional("S_m", 2.0))
+                              min_value=0.02, max_value=40.0, unit="m", derived=proportional("S_m", 2.0), live=False)
     R0_m: float = parameter(2.5, "Detection range R0: only obstacles closer than this are considered (Step 1 of "
                             "Section 4.3, Table 1).", min_value=0.03, max_value=50.0, unit="m",
                             derived=proportional("rho0_m", 1.25))
@@ -172,7 +172,7 @@ class PlannerParams:
                                  "(Table 1).", min_value=0.0, max_value=1.0, unit="m")
     local_minimum_window_steps: int = parameter(30, "Window (in moving control periods) of the added "
                                                 "no-progress test of Eq 17 that catches oscillations longer than "
-                                                "two periods.", min_value=3, max_value=1000)
+                                                "two periods.", min_value=3, max_value=1000, live=False)
     local_minimum_progress_ratio: float = parameter(0.25, "No-progress test: local minimum when the net "
                                                     "displacement over the window is below this fraction of the "
                                                     "distance V_rob could cover.", min_value=0.0, max_value=1.0)
@@ -187,7 +187,7 @@ class PlannerParams:
                                                  unit="m/s")
     obstacle_resolution_m: float = parameter(0.5, "Voxel size grouping raw obstacle points into obstacles, so "
                                              "the repulsion does not grow with scan density.", min_value=0.01,
-                                             max_value=5.0, unit="m", derived=proportional("S_m", 0.5))
+                                             max_value=5.0, unit="m", derived=proportional("S_m", 0.5), live=False)
     heading_gain: float = parameter(2.0, "Proportional gain from heading error (rad) to turn rate (rad/s).",
                                     min_value=0.01, max_value=50.0, unit="1/s")
     turn_in_place_rad: float = parameter(1.0, "Heading error above which the robot turns in place (v = 0).",
@@ -205,32 +205,34 @@ class PlannerParams:
                                                 min_value=0.01, max_value=500.0, unit="rad/s^2",
                                                 derived=same_as(ROBOT_PREFIX + "max_angular_accel_radps2"))
     tracker_cluster_distance_m: float = parameter(0.3, "Tracker: points closer than this belong to one "
-                                                  "cluster.", min_value=0.01, max_value=5.0, unit="m")
+                                                  "cluster.", min_value=0.01, max_value=5.0, unit="m", live=False)
     tracker_gate_m: float = parameter(0.5, "Tracker: largest centroid jump accepted between two scans.",
-                                      min_value=0.01, max_value=10.0, unit="m")
+                                      min_value=0.01, max_value=10.0, unit="m", live=False)
     tracker_smoothing: float = parameter(0.5, "Tracker: exponential smoothing weight of the newest finite "
-                                         "difference (1 = no smoothing).", min_value=0.01, max_value=1.0)
+                                         "difference (1 = no smoothing).", min_value=0.01, max_value=1.0, live=False)
     tracker_max_extent_m: float = parameter(1.2, "Tracker: clusters wider than this are walls, kept static.",
-                                            min_value=0.05, max_value=20.0, unit="m")
+                                            min_value=0.05, max_value=20.0, unit="m", live=False)
     tracker_confirm_scans: int = parameter(4, "Tracker: a cluster moves only once its centroid went one way "
                                            "over this many scans (0 = every matched cluster reports its "
                                            "velocity); static clusters whose visible part changes otherwise "
-                                           "read as moving in clutter.", min_value=0, max_value=100)
+                                           "read as moving in clutter.", min_value=0, max_value=100, live=False)
     tracker_confirm_speed_mps: float = parameter(0.1, "Tracker confirmation: net speed over the window at least "
-                                                 "this.", min_value=0.0, max_value=10.0, unit="m/s")
+                                                 "this.", min_value=0.0, max_value=10.0, unit="m/s", live=False)
     tracker_confirm_straightness: float = parameter(0.6, "Tracker confirmation: net displacement over the window "
                                                     "at least this fraction of the path of the centroid.",
-                                                    min_value=0.0, max_value=1.0)
+                                                    min_value=0.0, max_value=1.0, live=False)
     tracking_frame: str = parameter("odom", "Frame the tracker differences the scan points in: 'odom' (wheel "
                                     "odometry: drifts slowly, never jumps) or 'map' (the fused pose, which every UWB "
-                                    "fix corrects: static clusters then seem to move).", choices=("odom", "map"))
+                                    "fix corrects: static clusters then seem to move).", choices=("odom", "map"),
+                                    live=False)
     tag_radius_m: float = parameter(0.5, "Points within this distance of the UWB Tag1 take the tag's velocity "
                                     "and acceleration.", min_value=0.01, max_value=5.0, unit="m")
     laser_x_m: float = parameter(0.0, "Laser mount in base_link: x (the lidar_sim mount_x_m).", min_value=-5.0,
-                                 max_value=5.0, unit="m")
-    laser_y_m: float = parameter(0.0, "Laser mount in base_link: y.", min_value=-5.0, max_value=5.0, unit="m")
+                                 max_value=5.0, unit="m", live=False)
+    laser_y_m: float = parameter(0.0, "Laser mount in base_link: y.", min_value=-5.0, max_value=5.0, unit="m",
+                                 live=False)
     laser_yaw_rad: float = parameter(0.0, "Laser mount in base_link: yaw.", min_value=-math.pi,
-                                     max_value=math.pi, unit="rad")
+                                     max_value=math.pi, unit="rad", live=False)
     scan_timeout_s: float = parameter(0.5, "Watchdog: a scan older than this (sim time) stops the robot.",
                                       min_value=0.01, max_value=10.0, unit="s")
     pose_timeout_s: float = parameter(0.5, "Watchdog: a UWB Tag0 fix older than this stops the robot.",
@@ -239,14 +241,14 @@ class PlannerParams:
                                       max_value=10.0, unit="s")
     odom_drift_mps: float = parameter(0.02, "Pose fusion: rate at which wheel odometry may drift from the UWB "
                                       "frame (process noise of the map->odom offset).", min_value=1e-4,
-                                      max_value=1.0, unit="m/s")
+                                      max_value=1.0, unit="m/s", live=False)
     odom_heading_drift_radps: float = parameter(0.005, "Pose fusion: rate at which the odometry heading may "
                                                 "drift (yaw-rate bias, slip in turns); process noise of the "
                                                 "map->odom rotation.", min_value=1e-5, max_value=1.0,
-                                                unit="rad/s")
+                                                unit="rad/s", live=False)
     motion_smoothing_s: float = parameter(0.3, "Time constant smoothing the goal's and Tag1's velocity and "
                                           "acceleration estimates and the robot's acceleration.", min_value=0.0,
-                                          max_value=10.0, unit="s")
+                                          max_value=10.0, unit="s", live=False)
     scan_max_invalid_ratio: float = parameter(0.5, "Safety: a scan with more than this fraction of NaN beams "
                                               "(REP-117: invalid measurement) is rejected and holds the robot "
                                               "until a valid scan.", min_value=0.0, max_value=1.0)
@@ -286,6 +288,12 @@ class PlannerParams:
                                       "(tracked or Tag1 scan points moving on at their velocity) within "
                                       "evasion_horizon_s, take the closest twist of the dynamic window that does "
                                       "not, so the robot never stops in a moving obstacle's lane (evasion.py).")
+    evasion_max_speed_mps: float = parameter(0.2, "Evasion: top speed of the evasion's motion primitives (at "
+                                             "most robot.max_speed_mps). Up to the platform's top speed it "
+                                             "escapes walkers faster than the cruise speed, but its rollouts "
+                                             "check static obstacles only on their first arc (README 'Moving "
+                                             "obstacles': measured both ways).", min_value=0.01,
+                                             max_value=20.0, unit="m/s", derived=same_as("robot_speed_mps"))
     evasion_horizon_s: float = parameter(5.0, "Evasion: prediction horizon of the time to collision.",
                                          min_value=0.2, max_value=20.0, unit="s")
     evasion_margin_m: float = parameter(0.2, "Evasion: clearance kept from a moving obstacle's predicted "
@@ -383,6 +391,8 @@ PLANNER_RULES = [
             "the slowdown zone contains the stop zone"),
     at_most("robot_speed_mps", ROBOT_PREFIX + "max_speed_mps", "the robot cannot drive faster than its top speed"),
     at_most("min_regulated_speed_mps", "robot_speed_mps"),
+    at_most("evasion_max_speed_mps", ROBOT_PREFIX + "max_speed_mps",
+            "the evasion cannot drive faster than the robot's top speed"),
     _rule_progress_reachable,
     *GUIDANCE_RULES,
 ]
@@ -395,7 +405,7 @@ def profile_values(name: str) -> dict[str, Any]:
     if name not in PROFILES:
         raise ParameterError(f"invalid parameters:\n  profile: {name!r} is not one of {list(PROFILES)}"
                              f"{did_you_mean(str(name), PROFILES)}")
-    return load_ros_params_file(config_dir() / "profiles" / f"{name}.yaml", "iapf_planner")
+    return load_ros_params_file(config_dir("iapf_planner") / "profiles" / f"{name}.yaml", "iapf_planner")
 
 
 def with_profile(values: Mapping[str, Any]) -> dict[str, Any]:

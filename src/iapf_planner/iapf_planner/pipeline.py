@@ -1,13 +1,13 @@
 """From sensor readings to a twist: the planner node's whole pipeline as plain numpy, shared with headless runs.
 
 Section 6.1's data flow: wheel odometry and the UWB Tag0 fix give the robot pose (fused,
-:mod:`iapf_planner.pose_estimation`); the lidar scan becomes map-frame obstacle points
-(:func:`iapf_planner.scan.scan_to_points`) whose motion the tracker estimates, the UWB Tag1 (pedestrian) giving
+:mod:`iapf_planner.perception.pose_estimation`); the lidar scan becomes map-frame obstacle points
+(:func:`iapf_planner.perception.scan.scan_to_points`) whose motion the tracker estimates, the UWB Tag1 (pedestrian) giving
 its points the tag's velocity and acceleration; goal and Tag1 velocity/acceleration come from their successive
-positions; the planner (:class:`iapf_planner.planner.Planner`) turns this into a twist. The safety layer (not in
+positions; the planner (:class:`iapf_planner.potential.planner.Planner`) turns this into a twist. The safety layer (not in
 the paper, see the package README "Safety layer") wraps it: watchdogs stop the robot at once when a sensor goes
-stale or sends unusable data, the collision monitor (:mod:`iapf_planner.collision_monitor`) limits the twist from
-the raw scan, and the progress checker (:mod:`iapf_planner.progress`) runs bounded recoveries and fails a goal
+stale or sends unusable data, the collision monitor (:mod:`iapf_planner.safety.collision_monitor`) limits the twist from
+the raw scan, and the progress checker (:mod:`iapf_planner.safety.progress`) runs bounded recoveries and fails a goal
 that cannot be reached, as does a goal inside an obstacle. The ROS node only converts messages into these calls,
 so a headless run and the node compute the same thing from the same readings.
 """
@@ -20,19 +20,19 @@ from typing import Any, Callable
 
 import numpy as np
 
-from iapf_common.frames import compose
-from iapf_planner.collision_monitor import (CLEAR, EVADE, STOP, CollisionZones, StoppingBound, limit_twist,
-                                            points_in_frame, points_in_sector, raw_scan_points_base,
-                                            relative_pose)
-from iapf_planner.evasion import EvasionLimits, evasive_twist
-from iapf_planner.guidance import GlobalGuidance, GuidanceResult
-from iapf_planner.occupancy_grid import SiteMap
+from iapf_common.frames import compose, points_in_frame, relative_pose
+from iapf_common.planner_status import Fault, FaultCode, GoalFailure, PlannerMode
+from iapf_planner.safety.collision_monitor import (CLEAR, EVADE, STOP, CollisionZones, StoppingBound, limit_twist,
+                                            points_in_sector, raw_scan_points_base)
+from iapf_planner.safety.evasion import EvasionLimits, evasive_twist
+from iapf_planner.guidance.global_guidance import GlobalGuidance, GuidanceResult
+from iapf_planner.guidance.occupancy_grid import SiteMap
 from iapf_planner.params import PlannerParams
-from iapf_planner.planner import Planner, PlannerInput, PlannerOutput
-from iapf_planner.pose_estimation import PoseEstimator
-from iapf_planner.progress import GoalApproachChecker, ProgressChecker, RecoverySupervisor
-from iapf_planner.scan import scan_to_points
-from iapf_planner.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion
+from iapf_planner.potential.planner import Planner, PlannerInput, PlannerOutput
+from iapf_planner.perception.pose_estimation import PoseEstimator
+from iapf_planner.safety.progress import GoalApproachChecker, ProgressChecker, RecoverySupervisor
+from iapf_planner.perception.scan import scan_to_points
+from iapf_planner.perception.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion
 
 
 @dataclass
@@ -123,29 +123,31 @@ def _close(value: float, reference: float) -> bool:
 class PipelineResult:
     """A step's twist; ``output`` is None when the planner did not run (held, failed or backing off).
 
-    ``status``: ``ok``, ``stuck`` (a recovery ran and no progress since), ``hold`` (faults),
-    ``waiting_for_goal`` or ``failed: <why>``; ``collision_monitor``: ``clear``, ``slowdown``, ``stop``
-    (for the direction of travel) or ``disabled``; ``recoveries`` spent on the current goal.
+    ``status`` (human-readable): ``ok``, ``stuck`` (a recovery ran and no progress since), ``hold`` (faults),
+    ``waiting_for_goal`` or ``failed: <why>`` (``failure`` says why as a code); ``collision_monitor``:
+    ``clear``, ``slowdown``, ``stop`` (for the direction of travel) or ``disabled``; ``recoveries`` spent on the
+    current goal.
     """
 
     cmd_v_mps: float
     cmd_omega_radps: float
     output: PlannerOutput | None
-    faults: tuple[str, ...]
+    faults: tuple[Fault, ...]
     robot_xy: np.ndarray | None
     status: str = "ok"
     collision_monitor: str = CLEAR
     recoveries: int = 0
     guidance: GuidanceResult | None = None
+    failure: GoalFailure | None = None
 
     @property
-    def mode(self) -> str:
+    def mode(self) -> PlannerMode:
         """The planner's mode, else ``recovery`` (backing off), ``failed``, ``hold`` or ``waiting_for_goal``."""
         if self.output is not None:
-            return self.output.mode
-        if self.status == "stuck":
-            return "recovery"
-        return "failed" if self.status.startswith("failed") else self.status
+            return PlannerMode(self.output.mode)
+        if self.failure is not None:
+            return PlannerMode.FAILED
+        return PlannerMode.RECOVERY if self.status == "stuck" else PlannerMode(self.status)
 
 
 ODOM_HISTORY_LENGTH = 200
@@ -167,22 +169,42 @@ class NavigationPipeline:
         self._make_planner = make_planner
         p = params
         self._laser_mount = (p.laser_x_m, p.laser_y_m, p.laser_yaw_rad)
-        stopping = (StoppingBound(p.robot.max_decel_mps2, p.stopping_reaction_time_s) if p.stopping_bound_enabled
-                    else None)
-        self._zones = CollisionZones(p.robot_radius_m, p.stop_zone_margin_m, p.slowdown_zone_margin_m,
-                                     p.slowdown_ratio, p.zone_half_angle_rad, p.zone_min_points, stopping)
         self.rejections: dict[str, int] = {}
         self.last_rejection = ""
         self.clock_jumps = 0
         self.guidance = (GlobalGuidance(p.guidance, p.robot_radius_m, p.S_m) if p.guidance.guidance_enabled
                          else None)
-        self._evasion = (EvasionLimits(p.robot_radius_m + p.evasion_margin_m, p.robot_speed_mps,
+        self._configure_limits()
+        self._reset_history()
+
+    def _configure_limits(self) -> None:
+        """The collision zones and the evasion limits: parameters only, no state."""
+        p = self.params
+        stopping = (StoppingBound(p.robot.max_decel_mps2, p.stopping_reaction_time_s) if p.stopping_bound_enabled
+                    else None)
+        self._zones = CollisionZones(p.robot_radius_m, p.stop_zone_margin_m, p.slowdown_zone_margin_m,
+                                     p.slowdown_ratio, p.zone_half_angle_rad, p.zone_min_points, stopping)
+        self._evasion = (EvasionLimits(p.robot_radius_m + p.evasion_margin_m, p.evasion_max_speed_mps,
                                        p.max_linear_accel_mps2, p.max_linear_decel_mps2, p.max_turn_rate_radps,
                                        p.max_angular_accel_radps2, p.evasion_horizon_s,
                                        velocity_uncertainty_mps=p.evasion_velocity_uncertainty_mps,
                                        heading_gain=p.heading_gain, step_s=p.control_period_s)
                          if p.evasion_enabled else None)
-        self._reset_history()
+
+    def reconfigure(self, params: PlannerParams) -> None:
+        """Apply a live parameter change in place (the Nav2 way): the pose estimate, the tracks, the goal and
+        Tag1 motion, the recovery count, the guidance grid and path and the planner's virtual target are kept;
+        the new gains, speeds, limits and thresholds take effect at the next step. Only the live parameters
+        (``live`` in :mod:`iapf_planner.params`; the node refuses the others) may differ from the current
+        ones; the planner must have ``reconfigure(params)`` (:class:`~iapf_planner.potential.planner.Planner` has)."""
+        self.params = p = params
+        self._configure_limits()
+        self.planner.reconfigure(p)
+        self.recovery.reconfigure(p.required_movement_radius_m, p.movement_time_allowance_s, p.required_approach_m,
+                                  p.approach_time_allowance_s, p.max_recoveries, p.backoff_distance_m,
+                                  p.backoff_speed_mps)
+        if self.guidance is not None:
+            self.guidance.reconfigure(p.guidance)
 
     def _reset_history(self) -> None:
         p = self.params
@@ -322,24 +344,26 @@ class NavigationPipeline:
 
     # Checks -----------------------------------------------------------------------------------------------
 
-    def faults(self, t_s: float) -> tuple[str, ...]:
-        """Missing, stale, future-stamped or rejected inputs, one message each (empty when all are fresh)."""
+    def faults(self, t_s: float) -> tuple[Fault, ...]:
+        """Missing, stale, future-stamped or rejected inputs, one fault each (empty when all are fresh)."""
         limits = {"scan": self.params.scan_timeout_s, "pose": self.params.pose_timeout_s,
                   "odom": self.params.odom_timeout_s}
         found = []
         for name, limit in limits.items():
             last = self._times[name]
             if last is None:
-                found.append(f"no {name} yet")
+                found.append(Fault(FaultCode(f"no_{name}"), f"no {name} yet"))
             elif t_s - last > limit:
-                found.append(f"{name} stale: {t_s - last:.2f} s old (limit {limit:.2f} s)")
+                found.append(Fault(FaultCode(f"{name}_stale"),
+                                   f"{name} stale: {t_s - last:.2f} s old (limit {limit:.2f} s)"))
             elif last - t_s > limit:
-                found.append(f"{name} from the future: stamped {last - t_s:.2f} s after now (clock jumped back?)")
+                found.append(Fault(FaultCode(f"{name}_from_future"), f"{name} from the future: stamped "
+                                   f"{last - t_s:.2f} s after now (clock jumped back?)"))
         if self._scan_rejected:
-            found.append(f"scan rejected: {self._scan_rejected}")
+            found.append(Fault(FaultCode.SCAN_REJECTED, f"scan rejected: {self._scan_rejected}"))
         return tuple(found)
 
-    def _clock_jump(self, t_s: float) -> str | None:
+    def _clock_jump(self, t_s: float) -> Fault | None:
         """Clear all history when ``t_s`` is earlier than the previous step; the message says so."""
         last = self._last_step_t_s
         if last is None or t_s >= last:
@@ -348,7 +372,8 @@ class NavigationPipeline:
         self._reset_history()
         self._last_step_t_s = t_s
         self.clock_jumps += 1
-        return f"clock jumped back {last - t_s:.2f} s (from {last:.2f} to {t_s:.2f} s): history cleared"
+        return Fault(FaultCode.CLOCK_JUMPED_BACK,
+                     f"clock jumped back {last - t_s:.2f} s (from {last:.2f} to {t_s:.2f} s): history cleared")
 
     def monitor_points_base(self) -> np.ndarray:
         """The latest raw scan points in the current base_link, moved by the odometry since the scan."""
@@ -408,22 +433,26 @@ class NavigationPipeline:
         c, s = math.cos(estimate.yaw_rad), math.sin(estimate.yaw_rad)
         return points, velocity @ np.array([[c, -s], [s, c]])
 
-    def _hold(self, faults: tuple[str, ...], robot_xy, status: str) -> PipelineResult:
+    def _hold(self, faults: tuple[Fault, ...], robot_xy, status: str,
+              failure: GoalFailure | None = None) -> PipelineResult:
         """Zero twist at once (no ramp); the planner restarts when driving resumes."""
         if not self._held:
             self.planner.reset()
             self._held = True
         self.recovery.pause()
         zone = self._monitor(0.0, 0.0)[2]
-        return PipelineResult(0.0, 0.0, None, faults, robot_xy, status, zone, self.recovery.recoveries)
+        return PipelineResult(0.0, 0.0, None, faults, robot_xy, status, zone, self.recovery.recoveries,
+                              failure=failure)
 
-    def _failure(self) -> str:
+    def _failed(self, robot_xy) -> PipelineResult:
+        """The hold of a goal the progress checker failed: unreachable, or no progress."""
         p = self.params
         if self.recovery.unreachable:
-            return (f"failed: goal unreachable (no approach of {p.required_approach_m} m in "
-                    f"{p.approach_time_allowance_s} s)")
-        return (f"failed: no progress of {p.required_movement_radius_m} m in {p.movement_time_allowance_s} s "
-                f"after {self.recovery.recoveries} recoveries")
+            return self._hold((), robot_xy, f"failed: goal unreachable (no approach of {p.required_approach_m} m "
+                              f"in {p.approach_time_allowance_s} s)", GoalFailure.GOAL_UNREACHABLE)
+        return self._hold((), robot_xy, f"failed: no progress of {p.required_movement_radius_m} m in "
+                          f"{p.movement_time_allowance_s} s after {self.recovery.recoveries} recoveries",
+                          GoalFailure.NO_PROGRESS)
 
     def step(self, t_s: float) -> PipelineResult:
         """The twist for time ``t_s``: zero while any input is stale, no goal is known or the goal failed;
@@ -443,10 +472,10 @@ class NavigationPipeline:
         self._note_goal()
         blocked = self._goal_blocked()
         if blocked:
-            return self._hold((), robot_xy, blocked)
+            return self._hold((), robot_xy, blocked, GoalFailure.GOAL_BLOCKED)
         checking = self.params.progress_checker_enabled
         if checking and self.recovery.failed:
-            return self._hold((), robot_xy, self._failure())
+            return self._failed(robot_xy)
         backoff_mps = self.recovery.backoff_command_mps(t_s, robot_xy) if checking else None
         if backoff_mps is not None:
             v_mps, omega_radps, zone = self._monitor(backoff_mps, 0.0)
@@ -463,7 +492,7 @@ class NavigationPipeline:
                 # is leading the robot out of a trap (measured: arena success 82 % -> 55 % with a reset).
                 self.recovery.update(t_s, robot_xy, self.goal.xy, self._rear_clear)
             if self.recovery.failed:
-                return self._hold((), robot_xy, self._failure())
+                return self._failed(robot_xy)
         v_mps, omega_radps, zone = self._monitor(output.cmd_v_mps, output.cmd_omega_radps)
         status = "stuck" if checking and self.recovery.stuck else "ok"
         return PipelineResult(v_mps, omega_radps, output, (), robot_xy, status, zone, self.recovery.recoveries,

@@ -8,13 +8,16 @@ scan: with ``use_sim_time`` on the ticks of ``/clock`` (the control instants ``k
 t = 0, and the next tick after a scan; a scan stamped at the last tick, i.e. late for it, is stepped at once),
 otherwise on a timer and at once on each scan. Publishes ``/cmd_vel`` (geometry_msgs/Twist), ``/iapf/virtual_goal
 (PointStamped), ``/iapf/markers`` (MarkerArray: ns ``forces`` ids 0 attractive, 1 repulsive, 2 total; ns
-``trap``) and ``/iapf/status`` (DiagnosticArray: mode, status, collision_monitor, recoveries, distance to goal,
-local minimum, faults, rejected inputs, clock jumps, guidance, ``input_stamps``: the stamp of the latest message
+``trap``) and ``/iapf/status`` (DiagnosticArray: the typed fields ``mode``, ``fault_codes``, ``failure`` of
+:mod:`iapf_common.planner_status`, and status, collision_monitor, recoveries, distance to goal, local minimum,
+faults (the messages), rejected inputs, clock jumps, guidance, ``input_stamps``: the stamp of the latest message
 of each input topic the step used, ``cmd``: the step's twist ``[v, omega]``; see the README's "Safety layer").
 With
 ``guidance_enabled`` also ``/iapf/grid`` (nav_msgs/OccupancyGrid, transient local, ``grid_publish_period_s``)
 and ``/iapf/global_path`` (nav_msgs/Path, on every replan); with ``guidance_use_map`` it subscribes ``/map``
 (nav_msgs/OccupancyGrid, transient local, frame ``map``) and seeds the grid with it; see GUIDANCE.md.
+A managed node (:mod:`iapf_common.lifecycle`): it steps and publishes only while active; deactivate publishes
+a zero Twist first.
 """
 from __future__ import annotations
 
@@ -25,17 +28,17 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, PoseWithCovarianceStamped, Twist
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from visualization_msgs.msg import Marker, MarkerArray
 
+from iapf_common.lifecycle import ManagedNode
 from iapf_common.schedule import PeriodicSchedule
 from iapf_common.node_main import main_for
-from iapf_common.node_parameters import declare_and_validate
-from iapf_planner.occupancy_grid import SiteMap
+from iapf_common.planner_status import PlannerStatusFields
+from iapf_planner.guidance.occupancy_grid import SiteMap
 from iapf_planner.params import PLANNER_PARAMETERS, PLANNER_RULES, PlannerParams, with_profile
 from iapf_planner.inputs import CONVERTERS, InputQueue, site_map_from_message, stamps_s
 from iapf_planner.pipeline import NavigationPipeline, PipelineResult
@@ -47,14 +50,18 @@ FORCE_ARROW_M_PER_UNIT = 1.0 / 400.0  # an arrow of 1 m is the IAPF far-field at
 FORCE_ARROW_MAX_M = 3.0
 
 
-class PlannerNode(Node):
-    """The APF / IAPF local planner on ROS topics."""
+class PlannerNode(ManagedNode):
+    """The APF / IAPF local planner on ROS topics, a managed node (:mod:`iapf_common.lifecycle`): configure
+    validates the parameters and builds the pipeline, publishers and subscriptions; activate starts the
+    control steps and the grid timer; deactivate publishes a zero Twist and stops them."""
 
     def __init__(self, **node_kwargs):
         super().__init__("iapf_planner", **node_kwargs)
-        self.values = declare_and_validate(self, PLANNER_PARAMETERS, PLANNER_RULES, resolve=with_profile)
+        self.pipeline: NavigationPipeline | None = None
+
+    def configure(self) -> None:
+        self.values = self.parameter_values(PLANNER_PARAMETERS, PLANNER_RULES, resolve=with_profile)
         self.pipeline = NavigationPipeline(PlannerParams.from_values(self.values))
-        self.add_post_set_parameters_callback(self._on_parameters_set)
         self.cmd_pub = self.create_publisher(Twist, "/cmd_vel", RELIABLE)
         self.virtual_goal_pub = self.create_publisher(PointStamped, "/iapf/virtual_goal", RELIABLE)
         self.markers_pub = self.create_publisher(MarkerArray, "/iapf/markers", RELIABLE)
@@ -73,7 +80,6 @@ class PlannerNode(Node):
             self.create_subscription(OccupancyGrid, "/map", self._on_map, LATCHED)
         self.grid_pub = self.create_publisher(OccupancyGrid, "/iapf/grid", LATCHED)
         self.path_pub = self.create_publisher(Path, "/iapf/global_path", LATCHED)
-        self.create_timer(GRID_PUBLISH_PERIOD_S, self._publish_grid)
         self.last_result: PipelineResult | None = None
         self.last_step_t_s = math.nan
         self._scan_stamp_s = math.nan  # of the latest accepted scan, reported in the status (latency probes)
@@ -85,14 +91,26 @@ class PlannerNode(Node):
             # tick over after the inputs that came with it.
             self._control = PeriodicSchedule(self.values["control_period_s"])
             self.create_subscription(Clock, "/clock", self._on_clock, RELIABLE)
-        else:
+        self.add_post_set_parameters_callback(self._on_parameters_set)  # last: a failed configure added none
+
+    def activate(self) -> None:
+        self.create_timer(GRID_PUBLISH_PERIOD_S, self._publish_grid)
+        if not self._sim_time:
             self.create_timer(self.values["control_period_s"], self.control_step)
 
+    def deactivate(self) -> None:
+        """Stop the robot: a zero Twist on ``/cmd_vel`` before the steps stop."""
+        self.cmd_pub.publish(Twist())
+
+    def cleanup(self) -> None:
+        self.remove_post_set_parameters_callback(self._on_parameters_set)
+        self.pipeline = None
+
     def _on_parameters_set(self, parameters) -> None:
-        self.pipeline = NavigationPipeline(PlannerParams.from_values(self.values))
-        if self._site_map is not None:
-            self.pipeline.on_map(self._site_map)
-        self.get_logger().info(f"parameters changed ({', '.join(p.name for p in parameters)}): planner restarted")
+        # Runs after declare_and_validate's on-set callback accepted the change (live parameters only: the others
+        # are read-only); the pose estimate, the tracks, the goal and the recoveries are kept.
+        self.pipeline.reconfigure(PlannerParams.from_values(self.values))
+        self.get_logger().info(f"parameters changed ({', '.join(p.name for p in parameters)}): applied in place")
 
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -115,6 +133,8 @@ class PlannerNode(Node):
                                f"{info.resolution:.3f} m)")
 
     def _on_input(self, kind: str, message) -> None:
+        if not self.active:
+            return
         reading = CONVERTERS[kind](message)
         self._inputs.add(reading)
         if kind == "scan" and (not self._sim_time or reading.t_ns == self._tick_ns):
@@ -130,6 +150,8 @@ class PlannerNode(Node):
 
     def _on_clock(self, message: Clock) -> None:
         """A tick of the sim clock: step at a control instant, or when a scan came since the last step."""
+        if not self.active:
+            return
         self._drain_inputs()
         self._tick_ns = tick_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
         # A scan counts at the tick of its stamp: sim_world repeats a tick while it waits, and a scan of the next
@@ -191,7 +213,7 @@ class PlannerNode(Node):
         output, mode = result.output, result.mode
         reported = (mode, result.status.split(" (")[0], result.collision_monitor)  # counts in brackets vary
         if reported != self._reported:
-            detail = "; ".join(result.faults) if result.faults else result.status
+            detail = "; ".join(fault.message for fault in result.faults) if result.faults else result.status
             self.get_logger().info(f"mode {mode}, collision monitor {result.collision_monitor}: {detail}")
             self._reported = reported
         goal = self.pipeline.goal.xy
@@ -199,16 +221,17 @@ class PlannerNode(Node):
                     else math.nan)
         pipeline = self.pipeline
         rejected = ", ".join(f"{source} {count}" for source, count in sorted(pipeline.rejections.items()))
+        fields = PlannerStatusFields(mode, tuple(fault.code for fault in result.faults), result.failure)
         status = DiagnosticStatus(level=self._level(result), name="iapf_planner", message=result.status,
                                   hardware_id="iapf_planner", values=[
-            KeyValue(key="mode", value=mode),
+            *(KeyValue(key=key, value=value) for key, value in fields.key_values().items()),
             KeyValue(key="status", value=result.status),
             KeyValue(key="collision_monitor", value=result.collision_monitor),
             KeyValue(key="recoveries", value=str(result.recoveries)),
             KeyValue(key="algorithm", value=self.values["algorithm"]),
             KeyValue(key="distance_to_goal_m", value=f"{distance:.3f}"),
             KeyValue(key="local_minimum", value=str(bool(output is not None and output.local_minimum)).lower()),
-            KeyValue(key="faults", value="; ".join(result.faults)),
+            KeyValue(key="faults", value="; ".join(fault.message for fault in result.faults)),
             KeyValue(key="rejected_inputs", value=rejected),
             KeyValue(key="last_rejection", value=pipeline.last_rejection),
             KeyValue(key="clock_jumps", value=str(pipeline.clock_jumps)),
@@ -222,7 +245,7 @@ class PlannerNode(Node):
 
     @staticmethod
     def _level(result: PipelineResult) -> bytes:
-        if result.status.startswith("failed"):
+        if result.failure is not None:
             return DiagnosticStatus.ERROR
         if result.faults or result.status == "stuck" or result.collision_monitor == "stop":
             return DiagnosticStatus.WARN

@@ -1,9 +1,12 @@
 """sim_world's lockstep: when a step's ``/clock`` may go out and when the next step may be taken.
 
-Pure (no rclpy): the node feeds it what it sees (its own publications, the sensors' tick reports, the
-planner's status, drive commands, the ROS graph) with the wall time, and asks two questions. Each sim step
-``t`` goes through two waits, so that every node computes on exactly the data of ``t``, however the processes
-are scheduled:
+Pure (no rclpy, no message types): the node tells it each event with the wall time (``on_*``: its own
+publication of a step, a sensor's tick report, the planner's status, a drive command, the watchdog's look at the
+ROS graph through :class:`LockstepGraph`) and does what the returned :class:`Pacing` says: publish the clock,
+resume stepping, republish t = 0, log. Its step timer asks :meth:`LockstepPacer.on_timer`. The node only
+converts messages (:func:`sensor_tick_from_values` and :func:`input_stamps_ns` read the key/values of the tick
+reports and the planner's status). Each sim step ``t`` goes through two waits, so that every node computes on
+exactly the data of ``t``, however the processes are scheduled:
 
 1. **sensing**: sim_world has published the world at ``t`` (``/sim/ground_truth``, ``/odom``, ``/goal_pose``)
    but not yet the clock. Each simulated sensor samples the world on that ground truth if a sample is due
@@ -29,13 +32,17 @@ change the run.
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
-from typing import Iterable, Mapping, Optional, Sequence
+from typing import Iterable, Mapping, Optional, Protocol, Sequence
 
 from iapf_common.schedule import PeriodicSchedule
 
 START, SENSING, PLANNING = "start", "sensing", "planning"
-START_SETTLE_S = 1.0
+START_SETTLE_S = 3.0
+"""Seconds the start conditions must hold: the recorder finds topics by polling every 0.5 s, and a managed
+node (the planner) is in the ROS graph before its configure has created its subscriptions, which on a busy
+machine takes a second or two (a stopgap: the start does not yet see whether the planner listens)."""
 """Wall seconds the start conditions must hold before the world leaves t = 0: two discovery periods of the
 recorder (0.5 s), so a recording holds the run from its first step."""
 
@@ -53,8 +60,65 @@ class SensorTick:
     period_ns: Optional[int] = None
 
 
+def sensor_tick_from_values(node: str, t_ns: int, values: Mapping[str, str]) -> SensorTick:
+    """A tick report's key/values (``published``: topics space-separated, ``subscribers``: ``topic=count``
+    items, ``period_ns``) as a SensorTick; malformed items are left out."""
+    subscribers = {}
+    for item in values.get("subscribers", "").split():
+        topic, _, count = item.rpartition("=")
+        if topic and count.isdigit():
+            subscribers[topic] = int(count)
+    period = values.get("period_ns", "")
+    return SensorTick(node, t_ns, tuple(values.get("published", "").split()), subscribers,
+                      int(period) if period.isdigit() else None)
+
+
+def input_stamps_ns(values: Mapping[str, str]) -> dict[str, Optional[int]]:
+    """The planner status's ``input_stamps`` (JSON: topic -> stamp in s, or null) in integer nanoseconds
+    (empty when missing or malformed)."""
+    try:
+        stamps = json.loads(values.get("input_stamps", "{}"))
+    except json.JSONDecodeError:
+        return {}
+    return {topic: None if stamp is None else int(round(stamp * 1e9)) for topic, stamp in stamps.items()}
+
+
+class LockstepGraph(Protocol):
+    """What the pacer asks of the ROS graph (the node answers from rclpy's graph queries)."""
+
+    def tick_publishers(self) -> Iterable[str]:
+        """The nodes publishing sensor tick reports."""
+
+    def node_names(self) -> Iterable[str]:
+        """The fully qualified names of the nodes in the graph."""
+
+    def own_publishers_matched(self) -> bool:
+        """Whether sim_world's step publishers are matched with every subscriber it can see."""
+
+    def subscriber_count(self, topic: str) -> int:
+        """The subscribers sim_world can see on ``topic``."""
+
+
+WAITING_FOR_MATCHES = "publishers to match their subscribers"
+
+
+@dataclass(frozen=True)
+class Pacing:
+    """What the node does after an event, in this order: republish the world at t = 0 with its clock
+    (``republish_start``: the start hold), publish the current step's clock (``publish_clock``), restart its
+    parked step timer (``step_due``: the next step may be taken), log ``notes`` as warnings; ``started``: the
+    start hold just ended; ``waiting_for``: what the start hold still waits for (empty once started)."""
+
+    publish_clock: bool = False
+    step_due: bool = False
+    republish_start: bool = False
+    started: bool = False
+    waiting_for: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+
+
 class LockstepPacer:
-    """The two waits of each step and the start hold (module docstring); ``notes`` collects what to log."""
+    """The two waits of each step and the start hold (module docstring)."""
 
     def __init__(self, control_period_s: float, timeout_s: float, step_topics: Sequence[str] = ("/scan",),
                  start_nodes: Sequence[str] = (), start_settle_s: float = START_SETTLE_S):
@@ -67,7 +131,7 @@ class LockstepPacer:
         self.phase = START
         self.t_ns = 0
         self.misses = 0
-        self.notes: list[str] = []
+        self._notes: list[str] = []
         self._wait_started_s: Optional[float] = None
         self._reported: dict[str, int] = {}          # sensor node -> latest reported t_ns (-1: never)
         self._schedules: dict[str, PeriodicSchedule] = {}  # sensor node -> its sampling instants, as it counts them
@@ -80,14 +144,20 @@ class LockstepPacer:
         self._status_seen = False
         self._command_seen = False
 
-    # What the node saw --------------------------------------------------------------------------------------
+    # Events -------------------------------------------------------------------------------------------------
 
-    def sensor_nodes(self, names: Iterable[str]) -> None:
-        """The nodes publishing sensor tick reports now: each is waited for from now on."""
-        for name in names:
-            self._reported.setdefault(name.strip("/"), -1)
+    def on_world_published(self, t_ns: int, topics: Iterable[str], wall_s: float) -> Pacing:
+        """sim_world stepped to ``t_ns`` and published ``topics`` (not the clock): the sensing wait begins, for
+        the sensors with a sample due now (and those whose period is not known yet)."""
+        self.t_ns, self.phase, self._wait_started_s = t_ns, SENSING, wall_s
+        self._due = {node for node in self._reported
+                     if node not in self._schedules or self._schedules[node].due(t_ns)}
+        self._tick_topics = set(topics)
+        for topic in self._tick_topics:
+            self._published[topic] = t_ns
+        return self._advance(wall_s)
 
-    def sensor_tick(self, tick: SensorTick) -> None:
+    def on_sensor_tick(self, tick: SensorTick, wall_s: float) -> Pacing:
         node = tick.node.strip("/")
         if tick.period_ns and node not in self._schedules:
             self._schedules[node] = schedule = PeriodicSchedule(tick.period_ns * 1e-9)
@@ -99,69 +169,77 @@ class LockstepPacer:
             self._published[topic] = max(self._published.get(topic, -1), tick.t_ns)
         if tick.t_ns == self.t_ns:
             self._tick_topics.update(tick.published)
+        return self._advance(wall_s)
 
-    def world_published(self, t_ns: int, topics: Iterable[str], wall_s: float) -> None:
-        """sim_world stepped to ``t_ns`` and published ``topics`` (not the clock): the sensing wait begins, for
-        the sensors with a sample due now (and those whose period is not known yet)."""
-        self.t_ns, self.phase, self._wait_started_s = t_ns, SENSING, wall_s
-        self._due = {node for node in self._reported
-                     if node not in self._schedules or self._schedules[node].due(t_ns)}
-        self._tick_topics = set(topics)
-        for topic in self._tick_topics:
-            self._published[topic] = t_ns
+    def on_planner_status(self, t_ns: int, input_stamps: Mapping[str, Optional[int]], wall_s: float) -> Pacing:
+        """The planner stepped at ``t_ns`` on inputs with these stamps (ns; None: none received on that topic)."""
+        if self.phase == PLANNING and t_ns >= self.t_ns:
+            self._status_seen = True
+            stale = {topic: stamp for topic, stamp in input_stamps.items()
+                     if topic in self._published and stamp != self._published[topic]}
+            if stale:
+                self.misses += 1
+                self._notes.append(f"lockstep miss at t={t_ns * 1e-9:.2f} s: the planner stepped on " + ", ".join(
+                    f"{topic} of {_seconds(stamp)}, not of {_seconds(self._published[topic])}"
+                    for topic, stamp in sorted(stale.items(), key=lambda item: item[0])))
+        return self._advance(wall_s)
 
-    def clock_published(self, wall_s: float) -> None:
-        """The clock of the current step is out: the planning wait begins."""
-        self.phase, self._wait_started_s = PLANNING, wall_s
-        self._planner_due = self._control.due(self.t_ns) or bool(self._tick_topics & self.step_topics)
-        self._status_seen = self._command_seen = False
-
-    def planner_status(self, t_ns: int, input_stamps_ns: Mapping[str, Optional[int]]) -> None:
-        """The planner stepped at ``t_ns`` on inputs with these stamps (None: none received on that topic)."""
-        if self.phase != PLANNING or t_ns < self.t_ns:
-            return
-        self._status_seen = True
-        stale = {topic: stamp for topic, stamp in input_stamps_ns.items()
-                 if topic in self._published and stamp != self._published[topic]}
-        if stale:
-            self.misses += 1
-            self.notes.append(f"lockstep miss at t={t_ns * 1e-9:.2f} s: the planner stepped on " + ", ".join(
-                f"{topic} of {_seconds(stamp)}, not of {_seconds(self._published[topic])}"
-                for topic, stamp in sorted(stale.items(), key=lambda item: item[0])))
-
-    def drive_command(self) -> None:
+    def on_drive_command(self, wall_s: float) -> Pacing:
         if self.phase == PLANNING:
             self._command_seen = True
+        return self._advance(wall_s)
+
+    def on_watchdog(self, graph: LockstepGraph, wall_s: float) -> Pacing:
+        """The node's periodic look: the sensors now publishing tick reports are waited for from now on; the
+        start hold is checked; a held clock is repeated (rclpy's /clock subscriptions are best effort); waits
+        that timed out end."""
+        for name in graph.tick_publishers():
+            self._reported.setdefault(name.strip("/"), -1)
+        if self.phase == START:
+            return self._hold_start(graph, wall_s)
+        return self._advance(wall_s, repeat_clock=self.phase == PLANNING)
+
+    def on_timer(self, wall_s: float) -> Pacing:
+        """The node's step timer fired: ``step_due`` says whether to step now (else it parks the timer)."""
+        return Pacing(step_due=self._step_due(wall_s), notes=self._take_notes())
 
     # Decisions ----------------------------------------------------------------------------------------------
 
-    def start_due(self, present_nodes: Iterable[str], own_publishers_matched: bool,
-                  visible_subscribers: Mapping[str, int], wall_s: float) -> bool:
-        """Whether the start hold at t = 0 ends now (then the first step may be taken): everything is ready
-        and has been for ``start_settle_s`` (nodes that find topics by polling, as a recorder does, subscribe
-        meanwhile)."""
-        if self.phase != START:
-            return False
-        missing = self.start_nodes - {name.strip("/") for name in present_nodes}
-        ready = not missing and own_publishers_matched and all(
-            t_ns >= 0 and all(count >= visible_subscribers.get(topic, 0)
-                              for topic, count in self._subscribers.get(node, {}).items())
-            for node, t_ns in self._reported.items())
+    def _advance(self, wall_s: float, repeat_clock: bool = False) -> Pacing:
+        """The clock goes out once the sensing wait is over; then whether the next step is due."""
+        publish_clock = repeat_clock
+        if self._clock_due(wall_s):
+            publish_clock = True
+            self.phase, self._wait_started_s = PLANNING, wall_s
+            self._planner_due = self._control.due(self.t_ns) or bool(self._tick_topics & self.step_topics)
+            self._status_seen = self._command_seen = False
+        return Pacing(publish_clock=publish_clock, step_due=self._step_due(wall_s), notes=self._take_notes())
+
+    def _hold_start(self, graph: LockstepGraph, wall_s: float) -> Pacing:
+        """The start hold at t = 0 ends once everything is ready and has been for ``start_settle_s`` (nodes
+        that find topics by polling, as a recorder does, subscribe meanwhile); until then t = 0 is republished."""
+        matched = graph.own_publishers_matched()
+        visible = {topic: graph.subscriber_count(topic)
+                   for topic in {topic for subscribers in self._subscribers.values() for topic in subscribers}}
+        present = {name.strip("/") for name in graph.node_names()}
+        missing = self.start_nodes - present
+        unreported = sorted(node for node, t_ns in self._reported.items() if t_ns < 0)
+        ready = not missing and not unreported and matched and all(
+            all(count >= visible.get(topic, 0) for topic, count in self._subscribers.get(node, {}).items())
+            for node in self._reported)
         if not ready:
             self._ready_since_s = None
-            return False
-        self._ready_since_s = wall_s if self._ready_since_s is None else self._ready_since_s
-        if wall_s - self._ready_since_s < self.start_settle_s:
-            return False
-        self.phase, self._planner_due = PLANNING, False
-        return True
+        else:
+            self._ready_since_s = wall_s if self._ready_since_s is None else self._ready_since_s
+            if wall_s - self._ready_since_s >= self.start_settle_s:
+                self.phase, self._planner_due = PLANNING, False
+                pacing = self._advance(wall_s)
+                return Pacing(pacing.publish_clock, pacing.step_due, republish_start=True, started=True,
+                              notes=pacing.notes)
+        waiting = tuple(sorted(missing)) + tuple(unreported)
+        return Pacing(republish_start=True, waiting_for=waiting or (WAITING_FOR_MATCHES,), notes=self._take_notes())
 
-    def waiting_for(self, present_nodes: Iterable[str]) -> list[str]:
-        """During the start hold: the start nodes not in the graph yet and the sensors not reported yet."""
-        present = {name.strip("/") for name in present_nodes}
-        return sorted(self.start_nodes - present) + sorted(n for n, t in self._reported.items() if t < 0)
-
-    def clock_due(self, wall_s: float) -> bool:
+    def _clock_due(self, wall_s: float) -> bool:
         """Sensing: every sensor waited for has reported the current step (or the wait timed out)."""
         if self.phase != SENSING:
             return False
@@ -171,11 +249,11 @@ class LockstepPacer:
             return False
         if lagging:
             self._ignored.update(lagging)
-            self.notes.append(f"no tick report from {', '.join(lagging)} at t={self.t_ns * 1e-9:.2f} s within "
-                              f"{self.timeout_s} s wall; not waiting for it until it reports again")
+            self._notes.append(f"no tick report from {', '.join(lagging)} at t={self.t_ns * 1e-9:.2f} s within "
+                               f"{self.timeout_s} s wall; not waiting for it until it reports again")
         return True
 
-    def step_due(self, wall_s: float) -> bool:
+    def _step_due(self, wall_s: float) -> bool:
         """Planning: the planner, if it steps now, has answered with its status and a drive command (or the
         wait timed out)."""
         if self.phase != PLANNING:
@@ -184,23 +262,17 @@ class LockstepPacer:
             return True
         if not self._timed_out(wall_s):
             return False
-        self.notes.append(f"no {'drive command' if self._status_seen else 'planner status'} for the tick at "
-                          f"t={self.t_ns * 1e-9:.2f} s within {self.timeout_s} s wall; stepping on")
+        self._notes.append(f"no {'drive command' if self._status_seen else 'planner status'} for the tick at "
+                           f"t={self.t_ns * 1e-9:.2f} s within {self.timeout_s} s wall; stepping on")
         self._planner_due = False
         return True
 
-    def sample_topics(self) -> set[str]:
-        """Every topic a sensor has reported a sample publisher for."""
-        return {topic for subscribers in self._subscribers.values() for topic in subscribers}
-
-    @property
-    def holding_clock(self) -> bool:
-        """The clock of the current step is out and the step waits (the node repeats the clock meanwhile:
-        rclpy's /clock subscriptions are best effort)."""
-        return self.phase == PLANNING
-
     def _timed_out(self, wall_s: float) -> bool:
         return self._wait_started_s is not None and wall_s - self._wait_started_s >= self.timeout_s
+
+    def _take_notes(self) -> tuple[str, ...]:
+        notes, self._notes = tuple(self._notes), []
+        return notes
 
 
 def _seconds(t_ns: Optional[int]) -> str:

@@ -10,14 +10,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iapf_common.parameters import parameter
+
 
 @dataclass(frozen=True)
 class OdometryNoise:
-    """Slip noise as a fraction of the speed (1-sigma) and a yaw-rate bias (rad/s)."""
+    """Slip noise as a fraction of the speed (1-sigma) and a yaw-rate bias, declared here once: these fields are
+    the sim_world parameters ``odom_<field>`` (:data:`sim_world.params.SIM_WORLD_PARAMETERS`)."""
 
-    linear_slip_ratio: float = 0.02
-    angular_slip_ratio: float = 0.02
-    yaw_rate_bias_radps: float = 0.0005
+    linear_slip_ratio: float = parameter(0.02, "Wheel odometry: 1-sigma speed error as a fraction of speed.",
+                                         min_value=0.0, max_value=0.5, live=False)
+    angular_slip_ratio: float = parameter(0.02, "Wheel odometry: 1-sigma turn-rate error as a fraction.",
+                                          min_value=0.0, max_value=0.5, live=False)
+    yaw_rate_bias_radps: float = parameter(0.0005, "Wheel odometry: constant yaw-rate bias.", min_value=-0.1,
+                                           max_value=0.1, unit="rad/s", live=False)
 
 
 class WheelOdometry:

@@ -3,38 +3,42 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from iapf_common.parameters import Derivation, ParameterSpec
+from iapf_common.parameters import Derivation, ParameterSpec, at_most, greater_than, parameter_specs
 from iapf_common.robot import ROBOT_PREFIX, load_robot_values
+from sim_world.odometry import OdometryNoise
+
+ODOMETRY_PREFIX = "odom_"
+"""The sim_world parameters of the wheel-odometry noise are ``odom_`` + an :class:`OdometryNoise` field."""
 
 SIM_WORLD_PARAMETERS = [
     ParameterSpec("scenario", "experiment_arena",
-                  "Scenario: a name under config/scenarios/ or a path to a scenario file.", read_only=True),
+                  "Scenario: a name under config/scenarios/ or a path to a scenario file.", live=False),
     ParameterSpec("drive", "joint_commands",
                   "What moves the simulated robot: the kinematics node's /joint_commands wheel speeds (with "
                   "/legs/body_twist in foot mode), or /cmd_vel Twists directly (planner-only runs).",
-                  choices=("joint_commands", "cmd_vel"), read_only=True),
-    ParameterSpec("step_s", 0.05, "Simulation time step (s of sim time per step).", 0.001, 0.1, read_only=True),
+                  choices=("joint_commands", "cmd_vel"), live=False),
+    ParameterSpec("step_s", 0.05, "Simulation time step (s of sim time per step).", 0.001, 0.1, live=False),
     ParameterSpec("real_time_factor", 0.0, "Sim seconds per wall second; 0 runs as fast as the graph keeps up "
-                  "(with lockstep).", 0.0, 1000.0),
+                  "(with lockstep).", 0.0, 1000.0, live=False),
     ParameterSpec("lockstep", True, "Hold each step until every node has computed on its data: the clock of a "
                   "step goes out once every simulated sensor has reported sampling it (/sim/sensor_ticks), the next "
                   "step waits for the planner's step and drive command (/iapf/status, then a drive command) when "
                   "the planner steps; the world waits at t = 0 for lockstep_start_nodes (pacing faster than real "
-                  "time, reproducible runs; set false when no planner runs)."),
+                  "time, reproducible runs; set false when no planner runs).", live=False),
     ParameterSpec("control_period_s", 0.1, "Lockstep: the planner's control period (its steps at k * period from "
-                  "t = 0).", 0.01, 1.0, read_only=True),
+                  "t = 0).", 0.01, 1.0, live=False),
     ParameterSpec("lockstep_timeout_s", 2.0, "Wall seconds to wait for a sensor's report or the planner's answer "
                   "at a step before going on (a silent sensor is not waited for again until it reports; the "
-                  "robot keeps its last command; a warning is logged).", 0.001, 60.0),
+                  "robot keeps its last command; a warning is logged).", 0.001, 60.0, live=False),
     ParameterSpec("lockstep_start_nodes", ["lidar_sim", "uwb_sim", "iapf_planner", "hybrid_leg_kinematics"],
                   "Lockstep: nodes that must be in the ROS graph before the world leaves t = 0 (with drive "
-                  "cmd_vel, leave out hybrid_leg_kinematics; [] = start at once).", read_only=True),
+                  "cmd_vel, leave out hybrid_leg_kinematics; [] = start at once).", live=False),
     ParameterSpec("lockstep_step_topics", ["/scan"],
                   "Lockstep: topics whose samples make the planner step at once (its step on each scan), so the "
-                  "next step waits for that step too.", read_only=True),
+                  "next step waits for that step too.", live=False),
     ParameterSpec("planner_failure_end_s", 1.0,
-                  "End the episode with outcome goal_failed once the planner's /iapf/status has said 'failed: "
-                  "...' for this long (s of sim time; a goal a passing pedestrian covers for a moment has not "
+                  "End the episode with outcome goal_failed once the planner's /iapf/status has declared the "
+                  "goal failed (its 'failure' field) for this long (s of sim time; a goal a passing pedestrian covers for a moment has not "
                   "failed).", 0.0, 60.0),
     ParameterSpec("command_timeout_s", 0.5, "Sim seconds after which a silent drive input stops the robot.",
                   0.01, 10.0),
@@ -45,38 +49,18 @@ SIM_WORLD_PARAMETERS = [
     ParameterSpec("trajectory_path", "", "Where to write the robot's true pose at every step as CSV (t_s, x_m, "
                   "y_m, yaw_rad) at the end ('' = nowhere): two runs compare step by step."),
     ParameterSpec("goal_publish_rate_hz", 10.0, "Rate of /goal_pose (moving goals move between messages).",
-                  0.1, 100.0),
+                  0.1, 100.0, live=False),
     ParameterSpec("obstacles_publish_rate_hz", 10.0, "Rate of /sim/obstacles (moving obstacle markers).",
-                  0.1, 100.0),
+                  0.1, 100.0, live=False),
     ParameterSpec("map_resolution_m", 0.1, "Cell size of the site map on /map (the static obstacles, as "
-                  "map_server would serve them).", 0.02, 1.0),
-    ParameterSpec("odom_linear_slip_ratio", 0.02, "Wheel odometry: 1-sigma speed error as a fraction of speed.",
-                  0.0, 0.5),
-    ParameterSpec("odom_angular_slip_ratio", 0.02, "Wheel odometry: 1-sigma turn-rate error as a fraction.",
-                  0.0, 0.5),
-    ParameterSpec("odom_yaw_rate_bias_radps", 0.0005, "Wheel odometry: constant yaw-rate bias (rad/s).",
-                  -0.1, 0.1),
-    ParameterSpec("seed", 0, "Seed of the odometry noise generator.", 0, 2**31 - 1),
+                  "map_server would serve them).", 0.02, 1.0, live=False),
+    *parameter_specs(OdometryNoise, ODOMETRY_PREFIX),
+    ParameterSpec("seed", 0, "Seed of the odometry noise generator.", 0, 2**31 - 1, live=False),
 ]
 
 
-def _step_within_control_period(values):
-    if values["step_s"] > values["control_period_s"]:
-        return (f"step_s ({values['step_s']}) must not exceed control_period_s ({values['control_period_s']}): "
-                "lockstep could not hold the clock within one control period")
-    return None
-
-
-SIM_WORLD_RULES = [_step_within_control_period]
-
-
-def _ordered(low: str, high: str):
-    """A rule: the value of ``low`` must not exceed the value of ``high``."""
-    def rule(values):
-        if values[low] > values[high]:
-            return f"{low} must not exceed {high}"
-        return None
-    return rule
+SIM_WORLD_RULES = [at_most("step_s", "control_period_s",
+                           "lockstep could not hold the clock within one control period")]
 
 
 def _episode_rows(robot: str, robot_note: str, goal_tolerance_m: float, timeout_s: float):
@@ -131,7 +115,7 @@ def _room_for_start_and_goal(values):
     return None
 
 
-RANDOM_WORLD_RULES = [_ordered("obstacle_size_min_m", "obstacle_size_max_m"), _room_for_start_and_goal]
+RANDOM_WORLD_RULES = [at_most("obstacle_size_min_m", "obstacle_size_max_m"), _room_for_start_and_goal]
 
 CORRIDOR_WORLD_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the corridor generator (same seed, same corridor).", 0, 2**31 - 1),
@@ -179,8 +163,8 @@ CROWD_WORLD_PARAMETERS = [
 ]
 
 
-CROWD_WORLD_RULES = [_ordered("pedestrian_speed_min_mps", "pedestrian_speed_max_mps"),
-                     _ordered("path_length_min_m", "path_length_max_m"), _room_for_start_and_goal]
+CROWD_WORLD_RULES = [at_most("pedestrian_speed_min_mps", "pedestrian_speed_max_mps"),
+                     at_most("path_length_min_m", "path_length_max_m"), _room_for_start_and_goal]
 
 MAZE_WORLD_PARAMETERS = [
     ParameterSpec("seed", 0, "Seed of the maze generator (same seed, same maze).", 0, 2**31 - 1),
@@ -281,22 +265,9 @@ DENSE_CLUTTER_PARAMETERS = [
 ]
 
 
-def _survival_below_birth(values):
-    if values["survival_neighbours"] > values["birth_neighbours"]:
-        return ("survival_neighbours must not exceed birth_neighbours (a cell born by the rule must not be "
-                "freed by it)")
-    return None
-
-
 def _cylinders_fit_cells(values):
     if 2.0 * values["cylinder_radius_m"] > values["cell_size_m"]:
         return "cylinder_radius_m must not exceed half of cell_size_m (cylinders of two cells must not overlap)"
-    return None
-
-
-def _start_clear_of_field(values):
-    if values["start_distance_min_m"] <= values["robot_radius_m"]:
-        return "start_distance_min_m must exceed robot_radius_m (the robot must start clear of the field)"
     return None
 
 
@@ -308,16 +279,17 @@ def _offsets_fit_hall(values):
     return None
 
 
-def _end_walls_clear_of_robot(values):
-    if values["end_wall_margin_m"] <= values["robot_radius_m"]:
-        return "end_wall_margin_m must exceed robot_radius_m (the robot must start clear of the back wall)"
-    return None
-
-
-DENSE_CLUTTER_RULES = [_ordered("fill_min", "fill_max"), _ordered("smoothing_passes_min", "smoothing_passes_max"),
-                       _ordered("start_distance_min_m", "start_distance_max_m"),
-                       _ordered("goal_distance_min_m", "goal_distance_max_m"), _survival_below_birth,
-                       _cylinders_fit_cells, _start_clear_of_field, _offsets_fit_hall, _end_walls_clear_of_robot]
+DENSE_CLUTTER_RULES = [at_most("fill_min", "fill_max"), at_most("smoothing_passes_min", "smoothing_passes_max"),
+                       at_most("start_distance_min_m", "start_distance_max_m"),
+                       at_most("goal_distance_min_m", "goal_distance_max_m"),
+                       at_most("survival_neighbours", "birth_neighbours",
+                               "a cell born by the rule must not be freed by it"),
+                       _cylinders_fit_cells,
+                       greater_than("start_distance_min_m", "robot_radius_m",
+                                    "the robot must start clear of the field"),
+                       _offsets_fit_hall,
+                       greater_than("end_wall_margin_m", "robot_radius_m",
+                                    "the robot must start clear of the back wall")]
 
 
 def _with_defaults(specs, **defaults):
@@ -348,7 +320,7 @@ def _route_inside_field(values):
     return None
 
 
-CROSSING_WORLD_RULES = [_ordered("pedestrian_speed_min_mps", "pedestrian_speed_max_mps"), _route_inside_field]
+CROSSING_WORLD_RULES = [at_most("pedestrian_speed_min_mps", "pedestrian_speed_max_mps"), _route_inside_field]
 
 DENSE_MOVING_PARAMETERS = DENSE_CLUTTER_PARAMETERS + [
     ParameterSpec("moving_count", 6, "Moving cylinders walking back and forth across the route (before, in and "
@@ -364,4 +336,4 @@ DENSE_MOVING_PARAMETERS = DENSE_CLUTTER_PARAMETERS + [
     *_lane_rows("moving cylinder", 0.5235987755982988, 0.5, 0.3, 5.0),
 ]
 
-DENSE_MOVING_RULES = DENSE_CLUTTER_RULES + [_ordered("moving_speed_min_ratio", "moving_speed_max_ratio")]
+DENSE_MOVING_RULES = DENSE_CLUTTER_RULES + [at_most("moving_speed_min_ratio", "moving_speed_max_ratio")]

@@ -378,7 +378,7 @@ def resolve_scenario_path(name_or_path: str) -> Path:
         return given
     file_name = name_or_path if name_or_path.endswith((".yaml", ".yml")) else f"{name_or_path}.yaml"
     try:
-        return config_file(f"scenarios/{file_name}")
+        return config_file(f"scenarios/{file_name}", "sim_world")
     except FileNotFoundError as error:
         raise FileNotFoundError(f"scenario {name_or_path!r}: not a file, and {error}"
                                 f"{did_you_mean(Path(file_name).stem, scenario_names())}") from error
@@ -386,4 +386,4 @@ def resolve_scenario_path(name_or_path: str) -> Path:
 
 def scenario_names() -> list[str]:
     """The names of the scenario files under ``config/scenarios/``."""
-    return sorted(path.stem for path in (config_dir() / "scenarios").glob("*.yaml"))
+    return sorted(path.stem for path in (config_dir("sim_world") / "scenarios").glob("*.yaml"))

@@ -9,16 +9,19 @@ contact, i.e. the step the body clearance goes below 0, also with ``stop_on_coll
 ``sim_world/episode`` at the end, with the summary). Moves the robot from the kinematics node's
 ``/joint_commands`` (wheel odometry of the drive wheels; ``/legs/body_twist`` when the wheels are locked in foot
 mode) or, with ``drive:=cmd_vel``, straight from ``/cmd_vel``. The episode ends at the goal, a collision,
-leaving the bounds, the timeout, or when the planner has declared the goal failed (``failed: ...`` in its
-``/iapf/status``) for ``planner_failure_end_s``: outcome ``goal_failed``. Shut down before the end, it writes an
-``aborted`` summary. The simulated footprint and limits are the ``robot.*`` parameters of the robot description
-(a ``config/robots/*.yaml`` given to every node; by default the one the scenario is made for).
+leaving the bounds, the timeout, or when the planner has declared the goal failed (the typed ``failure`` field
+of its ``/iapf/status``, :mod:`iapf_common.planner_status`) for ``planner_failure_end_s``: outcome
+``goal_failed``. Shut down before the end, it writes an ``aborted`` summary. The simulated footprint and limits
+are the ``robot.*`` parameters of the robot description (a ``config/robots/*.yaml`` given to every node; by
+default the one the scenario is made for).
 
 Pacing: a wall timer steps the world by ``step_s``; ``real_time_factor`` 0 steps as fast as the graph keeps
-up. With ``lockstep`` (:mod:`sim_world.lockstep`) each step's clock goes out once every sensor has reported
-sampling the step (``/sim/sensor_ticks``), and the next step waits for the planner's step on those samples and
-the drive command that follows; the world waits at t = 0 for ``lockstep_start_nodes``. So a run is the same
-whatever the processes' timing (a driver without the planner, e.g. teleop, runs with ``lockstep:=false``).
+up. With ``lockstep`` each step's clock goes out once every sensor has reported sampling the step
+(``/sim/sensor_ticks``), and the next step waits for the planner's step on those samples and the drive command
+that follows; the world waits at t = 0 for ``lockstep_start_nodes``. So a run is the same whatever the
+processes' timing (a driver without the planner, e.g. teleop, runs with ``lockstep:=false``). The pure pacer
+(:class:`sim_world.lockstep.LockstepPacer`) makes every pacing decision; this node only tells it the events
+and does what it answers.
 """
 from __future__ import annotations
 
@@ -41,13 +44,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
-from hybrid_leg_kinematics.geometry import load_robot_geometry
+from hybrid_leg_kinematics.configuration import load_robot_geometry
 from hybrid_leg_kinematics.joint_names import LEFT_DRIVE_WHEEL, RIGHT_DRIVE_WHEEL
 from hybrid_leg_kinematics.tricycle import body_twist_from_joint_state
 from iapf_common.frames import quaternion_from_yaw
 from iapf_common.node_main import main_for
 from iapf_common.node_parameters import declare_and_validate
 from iapf_common.parameters import ParameterError
+from iapf_common.planner_status import GoalFailure, PlannerStatusFields
 from iapf_common.robot import ROBOT_PARAMETERS, load_robot_values
 from sim_world.markers import shape_primitives
 from sim_world.odometry import OdometryNoise, WheelOdometry
@@ -55,7 +59,7 @@ from sim_world.params import SIM_WORLD_PARAMETERS, SIM_WORLD_RULES
 
 SIM_WORLD_DEFAULTS = {spec.name: spec.default for spec in SIM_WORLD_PARAMETERS}
 from sim_world.runner import episode_outcome
-from sim_world.lockstep import START, LockstepPacer, SensorTick
+from sim_world.lockstep import LockstepPacer, Pacing, input_stamps_ns, sensor_tick_from_values
 from sim_world.scenario import (ScenarioError, load_document, resolve_scenario_path, scenario_from_mapping,
                                 with_robot)
 from sim_world.site_map import site_map
@@ -103,33 +107,30 @@ def status_values(message: DiagnosticArray) -> dict[str, str]:
     return {value.key: value.value for value in message.status[0].values} if message.status else {}
 
 
-def input_stamps_ns(values: dict[str, str]) -> dict[str, int | None]:
-    """The planner's ``input_stamps`` (topic -> stamp in s, or null) in integer nanoseconds."""
-    try:
-        stamps = json.loads(values.get("input_stamps", "{}"))
-    except json.JSONDecodeError:
-        return {}
-    return {topic: None if stamp is None else int(round(stamp * 1e9)) for topic, stamp in stamps.items()}
-
-
-def sensor_tick(message: DiagnosticArray) -> SensorTick | None:
-    """A ``/sim/sensor_ticks`` report as the pacer's SensorTick (None when malformed)."""
-    if not message.status:
-        return None
-    values = status_values(message)
-    subscribers = {}
-    for item in values.get("subscribers", "").split():
-        topic, _, count = item.rpartition("=")
-        if topic and count.isdigit():
-            subscribers[topic] = int(count)
-    period = values.get("period_ns", "")
-    return SensorTick(message.status[0].name, stamp_ns(message.header.stamp),
-                      tuple(values.get("published", "").split()), subscribers,
-                      int(period) if period.isdigit() else None)
-
-
 def _fqn(name: str, namespace: str) -> str:
     return f"{namespace.rstrip('/')}/{name}"
+
+
+class NodeGraph:
+    """The ROS graph seen from ``node`` with its step publishers ``own``, as the lockstep pacer asks it
+    (:class:`sim_world.lockstep.LockstepGraph`)."""
+
+    def __init__(self, node: Node, own: tuple):
+        self._node, self._own = node, own
+
+    def tick_publishers(self) -> list[str]:
+        return [_fqn(info.node_name, info.node_namespace)
+                for info in self._node.get_publishers_info_by_topic(TICKS_TOPIC)
+                if info.node_name != UNKNOWN_NODE]  # an endpoint seen before its node's name
+
+    def node_names(self) -> list[str]:
+        return [_fqn(name, namespace) for name, namespace in self._node.get_node_names_and_namespaces()]
+
+    def own_publishers_matched(self) -> bool:
+        return all(p.get_subscription_count() >= self._node.count_subscribers(p.topic_name) for p in self._own)
+
+    def subscriber_count(self, topic: str) -> int:
+        return self._node.count_subscribers(topic)
 
 
 class SimWorldNode(Node):
@@ -159,6 +160,7 @@ class SimWorldNode(Node):
         self._command_t_s = -math.inf
         self._foot_twist = (0.0, 0.0, -math.inf)
         self._planner_status = ""
+        self._planner_failure: GoalFailure | None = None
         self._planner_failed_since_s: float | None = None
         self._trajectory: list[tuple[float, ...]] = [(0.0, *map(float, self.robot.state.pose))]
         self._path_length_m = 0.0
@@ -218,8 +220,7 @@ class SimWorldNode(Node):
         if math.isfinite(v_mps) and math.isfinite(omega_radps):
             self._command, self._command_t_s = (v_mps, omega_radps), t_s
             if self.pacer is not None:
-                self.pacer.drive_command()
-                self._advance()
+                self._pace(self.pacer.on_drive_command(self._wall_s()))
         else:
             self.get_logger().warn(f"ignoring a non-finite drive command ({v_mps}, {omega_radps})")
 
@@ -248,16 +249,21 @@ class SimWorldNode(Node):
     def _on_planner_status(self, message: DiagnosticArray) -> None:
         if not message.status or self.outcome is not None:
             return
-        t_ns = stamp_ns(message.header.stamp)
-        self._note_planner_status(t_ns * 1e-9, message.status[0].message)
+        t_ns, values = stamp_ns(message.header.stamp), status_values(message)
+        try:
+            failure = PlannerStatusFields.from_key_values(values).failure
+        except ValueError as error:
+            self.get_logger().warn(f"/iapf/status: {error}; taken as no goal failure", throttle_duration_sec=5.0)
+            failure = None
+        self._note_planner_status(t_ns * 1e-9, message.status[0].message, failure)
         if self.pacer is not None and self.outcome is None:
-            self.pacer.planner_status(t_ns, input_stamps_ns(status_values(message)))
-            self._advance()
+            self._pace(self.pacer.on_planner_status(t_ns, input_stamps_ns(values), self._wall_s()))
 
-    def _note_planner_status(self, t_s: float, status: str) -> None:
-        """End the episode as ``goal_failed`` once the planner has said ``failed: ...`` for planner_failure_end_s."""
-        self._planner_status = status
-        if not status.startswith("failed"):
+    def _note_planner_status(self, t_s: float, status: str, failure: GoalFailure | None) -> None:
+        """End the episode as ``goal_failed`` once the planner has declared the goal failed for
+        planner_failure_end_s."""
+        self._planner_status, self._planner_failure = status, failure
+        if failure is None:
             self._planner_failed_since_s = None
             return
         if self._planner_failed_since_s is None:
@@ -267,10 +273,10 @@ class SimWorldNode(Node):
             self._end_episode("goal_failed")
 
     def _on_sensor_tick(self, message: DiagnosticArray) -> None:
-        tick = sensor_tick(message)
-        if tick is not None and self.pacer is not None:
-            self.pacer.sensor_tick(tick)
-            self._advance()
+        if message.status and self.pacer is not None:
+            tick = sensor_tick_from_values(message.status[0].name, stamp_ns(message.header.stamp),
+                                           status_values(message))
+            self._pace(self.pacer.on_sensor_tick(tick, self._wall_s()))
 
     # Stepping ---------------------------------------------------------------------------------------------
 
@@ -280,53 +286,37 @@ class SimWorldNode(Node):
     def _on_timer(self) -> None:
         if self.outcome is not None:
             self._timer.cancel()
-        elif self.pacer is None or self.pacer.step_due(self._wall_s()):
+            return
+        pacing = Pacing(step_due=True) if self.pacer is None else self.pacer.on_timer(self._wall_s())
+        self._log_notes(pacing)
+        if pacing.step_due:
             self.step()
         else:
             self._timer.cancel()  # parked until the step is due (no polling)
 
-    def _advance(self) -> None:
-        """Lockstep: publish the clock once the sensors have sampled the step; resume stepping once due."""
-        pacer, wall_s = self.pacer, self._wall_s()
-        if pacer.clock_due(wall_s):
+    def _pace(self, pacing: Pacing) -> None:
+        """Do what the lockstep pacer answered (:class:`sim_world.lockstep.Pacing`)."""
+        if pacing.republish_start:  # late joiners get t = 0 too
+            self._publish_step(with_clock=True)
+        if pacing.started:
+            self.get_logger().info("every lockstep node is up: the episode starts")
+        if pacing.publish_clock:
             self.clock_pub.publish(ClockMsg(clock=stamp(self.t_s)))
-            pacer.clock_published(wall_s)
-        if pacer.step_due(wall_s) and self._timer.is_canceled() and self.outcome is None:
+        if pacing.step_due and self._timer.is_canceled() and self.outcome is None:
             self._timer.reset()
-        for note in pacer.notes:
-            self.get_logger().warn(note)
-        pacer.notes.clear()
+        self._log_notes(pacing)
+        if pacing.waiting_for:
+            self.get_logger().info(f"waiting at t = 0 for {', '.join(pacing.waiting_for)}",
+                                   throttle_duration_sec=5.0)
 
-    def _graph_fqns(self) -> list[str]:
-        return [_fqn(name, namespace) for name, namespace in self.get_node_names_and_namespaces()]
+    def _log_notes(self, pacing: Pacing) -> None:
+        for note in pacing.notes:
+            self.get_logger().warn(note)
 
     def _on_watchdog(self) -> None:
-        pacer = self.pacer
-        if pacer is None or self.outcome is not None:
-            return
-        pacer.sensor_nodes(_fqn(info.node_name, info.node_namespace)
-                           for info in self.get_publishers_info_by_topic(TICKS_TOPIC)
-                           if info.node_name != UNKNOWN_NODE)  # an endpoint seen before its node's name
-        if pacer.phase == START:
-            self._hold_start()
-            return
-        if pacer.holding_clock:  # /clock subscribers are best effort (rclpy's TimeSource): repeat the tick
-            self.clock_pub.publish(ClockMsg(clock=stamp(self.t_s)))
-        self._advance()
-
-    def _hold_start(self) -> None:
-        """At t = 0 until the start nodes are up and matched: republish t = 0 (late joiners get it too)."""
-        self._publish_step(with_clock=True)
-        own = (self.clock_pub, self.truth_pub, self.odom_pub, self.goal_pub)
-        matched = all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in own)
-        visible = {topic: self.count_subscribers(topic) for topic in self.pacer.sample_topics()}
-        present = self._graph_fqns()
-        if self.pacer.start_due(present, matched, visible, self._wall_s()):
-            self.get_logger().info("every lockstep node is up: the episode starts")
-            self._advance()
-        else:
-            waiting = self.pacer.waiting_for(present) or ["publishers to match their subscribers"]
-            self.get_logger().info(f"waiting at t = 0 for {', '.join(waiting)}", throttle_duration_sec=5.0)
+        if self.pacer is not None and self.outcome is None:
+            graph = NodeGraph(self, (self.clock_pub, self.truth_pub, self.odom_pub, self.goal_pub))
+            self._pace(self.pacer.on_watchdog(graph, self._wall_s()))
 
     def step(self) -> None:
         """Advance the world by one ``step_s``, publish, and check the episode's end."""
@@ -352,8 +342,7 @@ class SimWorldNode(Node):
         if outcome is not None:
             self._end_episode(outcome)
         elif self.pacer is not None:
-            self.pacer.world_published(int(round(self.t_s * 1e9)), topics, self._wall_s())
-            self._advance()
+            self._pace(self.pacer.on_world_published(int(round(self.t_s * 1e9)), topics, self._wall_s()))
         if new_contact:  # after the episode event when the contact ends the episode: that event stays first
             self._publish_collision(clearance)
 
@@ -443,7 +432,8 @@ class SimWorldNode(Node):
             "scenario": self.scenario.name, "outcome": outcome, "reached_goal": outcome == "goal_reached",
             "sim_time_s": round(self.t_s, 6), "path_length_m": round(self._path_length_m, 4),
             "min_clearance_m": round(self._min_clearance_m, 4), "collision_steps": self._collision_steps,
-            "final_pose": [round(float(v), 4) for v in final_pose], "planner_status": self._planner_status}
+            "final_pose": [round(float(v), 4) for v in final_pose], "planner_status": self._planner_status,
+            "planner_failure": self._planner_failure}
         if self.pacer is not None:
             summary["lockstep_misses"] = self.pacer.misses
         return summary

@@ -10,41 +10,47 @@ The per-beam post-processing (no-hit coding, noise, REP-117 coding) is loops com
 (``@numba.njit(cache=True)``): at 200x real time (500 us per closed-loop step) the per-call overhead of the
 dozen numpy array operations it takes on a 360-beam scan counted. The noise draws stay numpy's generator.
 
-Pure core: numpy and numba only. The geometry is anything with ``raycast(origin_xy (2,), angles_rad (B,),
-max_range_m) -> (B,)`` (``sim_world.geometry``), or that function itself; a non-finite distance or one at or
-beyond ``max_range_m`` means "no hit".
+Pure core: numpy, numba and iapf_common (no rclpy). The geometry is anything with ``raycast(origin_xy (2,),
+angles_rad (B,), max_range_m) -> (B,)`` (``sim_world.geometry``), or that function itself; a non-finite
+distance or one at or beyond ``max_range_m`` means "no hit".
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Union
+from typing import Any, Callable, Union
 
 import numba
 import numpy as np
 
 from iapf_common.frames import compose
+from iapf_common.parameters import parameter
 
 RaycastFn = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
 
 
 @dataclass(frozen=True)
 class LidarConfig:
-    """Sensor model parameters (units in the names); built from the validated ``lidar_sim`` parameters."""
+    """Sensor model parameters, declared here once: these fields are the ``lidar_sim`` parameters of the same
+    names (:data:`uwb_lidar_sim.params.LIDAR_PARAMETERS`), their defaults the declared defaults."""
 
-    beam_count: int = 360
-    range_min_m: float = 0.15
-    range_max_m: float = 5.0
-    rate_hz: float = 6.0
-    range_noise_fraction: float = 0.01
-    mount_x_m: float = 0.0
-    mount_y_m: float = 0.0
-    mount_yaw_rad: float = 0.0
+    rate_hz: float = parameter(6.0, "Scan rate in sim time (Delta-1A: about 6 Hz); at most one scan per sim "
+                               "step.", min_value=0.1, max_value=50.0, unit="Hz", live=False)
+    beam_count: int = parameter(360, "Beams per 360 degree scan (360: one per degree).", min_value=4,
+                                max_value=4096, live=False)
+    range_min_m: float = parameter(0.15, "Closest measurable range; closer returns are -inf (REP-117).",
+                                   min_value=0.0, max_value=10.0, unit="m", live=False)
+    range_max_m: float = parameter(5.0, "Farthest measurable range; no return within it is +inf (REP-117).",
+                                   min_value=0.1, max_value=100.0, unit="m", live=False)
+    range_noise_fraction: float = parameter(0.01, "Range noise stddev as a fraction of the range.", min_value=0.0,
+                                            max_value=0.2, live=False)
+    mount_x_m: float = parameter(0.0, "Laser position along base_link x.", min_value=-5.0, max_value=5.0,
+                                 unit="m", live=False)
+    mount_y_m: float = parameter(0.0, "Laser position along base_link y.", min_value=-5.0, max_value=5.0,
+                                 unit="m", live=False)
+    mount_yaw_rad: float = parameter(0.0, "Laser yaw relative to base_link.", min_value=-math.pi,
+                                     max_value=math.pi, unit="rad", live=False)
 
-    @classmethod
-    def from_params(cls, values: Mapping[str, Any]) -> "LidarConfig":
-        """The config from a validated parameter dict (extra keys such as ``scenario`` are ignored)."""
-        return cls(**{name: values[name] for name in cls.__dataclass_fields__})
 
 
 @dataclass(frozen=True)

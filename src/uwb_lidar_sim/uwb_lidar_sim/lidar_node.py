@@ -8,11 +8,11 @@ frame ``laser``; every step is reported on ``/sim/sensor_ticks`` for sim_world's
 """
 from __future__ import annotations
 
-from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 
+from iapf_common.lifecycle import ManagedNode
 from iapf_common.node_main import main_for
-from iapf_common.node_parameters import declare_and_validate
+from iapf_common.parameters import build
 from uwb_lidar_sim.lidar_model import LidarConfig, LidarModel
 from uwb_lidar_sim.params import LIDAR_PARAMETERS, LIDAR_RULES
 from uwb_lidar_sim.sim_inputs import SensorDriver
@@ -20,14 +20,23 @@ from uwb_lidar_sim.sim_inputs import SensorDriver
 SCAN_TOPIC = "/scan"
 
 
-class LidarSimNode(Node):
+class LidarSimNode(ManagedNode):
+    """The simulated lidar, a managed node (:mod:`iapf_common.lifecycle`): configure validates the parameters
+    and builds the model, publishers and the driver (the scenario); it scans while active."""
+
     def __init__(self, **node_kwargs):
         super().__init__("lidar_sim", **node_kwargs)
-        values = declare_and_validate(self, LIDAR_PARAMETERS, LIDAR_RULES)
-        self._model = LidarModel(LidarConfig.from_params(values), seed=values["seed"])
+        self._model: LidarModel | None = None
+
+    def configure(self) -> None:
+        values = self.parameter_values(LIDAR_PARAMETERS, LIDAR_RULES)
+        self._model = LidarModel(build(LidarConfig, values), seed=values["seed"])
         self._frame_id = values["frame_id"]
         self._publisher = self.create_publisher(LaserScan, SCAN_TOPIC, 10)
         self.driver = SensorDriver(self, values["scenario"], values["rate_hz"], self._sample, [self._publisher])
+
+    def cleanup(self) -> None:
+        self._model = self.driver = None
 
     def _sample(self, world, t_s: float, stamp, pose) -> list[str]:
         if pose is None:

@@ -6,8 +6,8 @@ Sensor simulators may read ground truth (the planner never does). :class:`Sensor
   the sim runs) when the node's ``scenario`` parameter is empty, so hand-started sensors scan the sim's world;
   a ``scenario`` parameter names the node's own, and a sim running another one stops the node (exit code 2,
   one line naming both) instead of simulating a second world;
-* samples at ``rate_hz`` on the ground truth of each sim step (``/sim/ground_truth``): a sample is due at the
-  first step at or after each instant ``k / rate_hz`` from t = 0 (:class:`iapf_common.schedule.PeriodicSchedule`),
+* samples, while the (managed) node is active, at ``rate_hz`` on the ground truth of each sim step
+  (``/sim/ground_truth``): a sample is due at the first step at or after each instant ``k / rate_hz`` from t = 0 (:class:`iapf_common.schedule.PeriodicSchedule`),
   stamped with that step and taken at its true pose, so samples do not depend on when the process runs
   (a ground truth with a non-finite pose or twist gives no sample of the robot, with a warning);
 * reports every step it processed on ``/sim/sensor_ticks`` (diagnostic_msgs/DiagnosticArray, header stamp =
@@ -23,11 +23,11 @@ import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from iapf_common.frames import yaw_from_quaternion
+from iapf_common.lifecycle import ManagedNode
 from iapf_common.parameters import ParameterError
 from iapf_common.schedule import PeriodicSchedule
 from sim_world.scenario import (Scenario, ScenarioError, load_document, load_scenario, resolve_scenario_path,
@@ -56,7 +56,7 @@ def load_scenario_parameter(name_or_path: str) -> Scenario:
 class SensorDriver:
     """Runs a sensor node's ``sample`` on sim_world's ground truth (module docstring)."""
 
-    def __init__(self, node: Node, scenario: str, rate_hz: float, sample: Sample, publishers: Sequence,
+    def __init__(self, node: ManagedNode, scenario: str, rate_hz: float, sample: Sample, publishers: Sequence,
                  on_world: Callable[[World], None] = lambda world: None):
         self._node = node
         self._sample = sample
@@ -100,6 +100,8 @@ class SensorDriver:
         self._use(scenario)
 
     def _on_ground_truth(self, message: Odometry) -> None:
+        if not self._node.active:
+            return
         if self.world is None:
             self._node.get_logger().info(f"waiting for the world on {SCENARIO_TOPIC} (is sim_world running?)",
                                          throttle_duration_sec=5.0)

@@ -16,15 +16,15 @@ from typing import Optional
 
 import numpy as np
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from rclpy.node import Node
 from sensor_msgs.msg import Range
 
+from iapf_common.lifecycle import ManagedNode
 from iapf_common.node_main import main_for
-from iapf_common.node_parameters import declare_and_validate
-from iapf_common.parameters import ParameterError
+from iapf_common.parameters import ParameterError, build
 from uwb_lidar_sim.params import UWB_PARAMETERS, UWB_RULES, anchors_xy
 from uwb_lidar_sim.sim_inputs import SensorDriver
-from uwb_lidar_sim.uwb_model import PositionFix, UwbConfig, UwbRangingModel, solve_position
+from uwb_lidar_sim.multilateration import PositionFix, solve_position
+from uwb_lidar_sim.uwb_ranging import UwbConfig, UwbRangingModel
 from uwb_lidar_sim.world_inputs import pedestrian_index
 
 UNKNOWN_VARIANCE = 1.0e6
@@ -45,15 +45,21 @@ def pose_message(fix: PositionFix, stamp, frame_id: str) -> PoseWithCovarianceSt
     return message
 
 
-class UwbSimNode(Node):
+class UwbSimNode(ManagedNode):
+    """The simulated UWB tags, a managed node (:mod:`iapf_common.lifecycle`): configure validates the
+    parameters and builds the ranging models, publishers and the driver (the scenario); it ranges while active."""
+
     def __init__(self, **node_kwargs):
         super().__init__("uwb_sim", **node_kwargs)
-        values = declare_and_validate(self, UWB_PARAMETERS, UWB_RULES)
+        self._tags: list[UwbRangingModel] = []
+
+    def configure(self) -> None:
+        values = self.parameter_values(UWB_PARAMETERS, UWB_RULES)
         self._pedestrian_name = values["pedestrian_name"]
         self._pedestrian: Optional[int] = None
         self._anchor_names = list(values["anchor_names"])
         self._anchors_xy = anchors_xy(values)
-        config = UwbConfig.from_params(values)
+        config = build(UwbConfig, values)
         self._config = config
         self._tags = [UwbRangingModel(self._anchors_xy, config, seed=[values["seed"], tag]) for tag in (0, 1)]
         self._pedestrian_clearance_m = values["pedestrian_clearance_m"]
@@ -63,6 +69,9 @@ class UwbSimNode(Node):
                                  for tag in (0, 1)]
         self.driver = SensorDriver(self, values["scenario"], values["rate_hz"], self._sample,
                                    self._range_publishers + self._pose_publishers, self._find_pedestrian)
+
+    def cleanup(self) -> None:
+        self._tags, self.driver = [], None
 
     def _find_pedestrian(self, world) -> None:
         try:

@@ -8,7 +8,8 @@ from hybrid_leg_kinematics.controller import KinematicsController
 from hybrid_leg_kinematics.gait import minimum_jerk
 from hybrid_leg_kinematics.geometry import body_height_range_m
 from hybrid_leg_kinematics.joint_names import AUX_CYLINDERS, CYLINDERS, JOINT_NAMES
-from hybrid_leg_kinematics.params import PARAMETERS, RULES
+from hybrid_leg_kinematics.configuration import RULES
+from hybrid_leg_kinematics.params import PARAMETERS
 
 INDEX = {name: i for i, name in enumerate(JOINT_NAMES)}
 AUX_NAMES = AUX_CYLINDERS["foot"] + AUX_CYLINDERS["wheel"]

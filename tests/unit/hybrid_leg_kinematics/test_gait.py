@@ -4,10 +4,11 @@ import pytest
 
 from iapf_common.parameters import ParameterError, validate
 
-from hybrid_leg_kinematics.gait import (GaitParams, SteppingGait, gait_violations, se2_compose, se2_exp,
-                                        se2_inverse)
-from hybrid_leg_kinematics.geometry import load_robot_geometry
-from hybrid_leg_kinematics.params import PARAMETERS, RULES
+from iapf_common.frames import compose, se2_exp
+
+from hybrid_leg_kinematics.gait import GaitParams, SteppingGait, gait_violations
+from hybrid_leg_kinematics.configuration import RULES, load_robot_geometry
+from hybrid_leg_kinematics.params import PARAMETERS
 
 GEOMETRY = load_robot_geometry()
 PARAMS = GaitParams(step_period_s=2.0, lift_height_m=0.04, lift_fraction=0.25, max_stride_m=0.12,
@@ -30,7 +31,7 @@ def run(gait, v, omega, t_end, dt=0.01):
     for t in np.arange(0.0, t_end, dt):
         targets = gait.step(float(t), v, omega)
         records.append((float(t), hip.copy(), targets))
-        hip = se2_compose(hip, se2_exp(targets.body_v_mps, targets.body_omega_radps, dt))
+        hip = compose(hip, se2_exp(targets.body_v_mps, targets.body_omega_radps, dt))
     return records
 
 
@@ -49,7 +50,7 @@ def test_support_leg_stays_fixed_in_the_world():
             phase = [r for r in records if start + 0.02 <= r[0] < start + 0.98 and r[2].support_leg == support]
             if not phase:
                 continue
-            world = [se2_compose(hip, planar(t.arch_poses[support])) for _, hip, t in phase]
+            world = [compose(hip, planar(t.arch_poses[support])) for _, hip, t in phase]
             assert np.ptp(np.array(world), axis=0).max() < 2e-3  # Euler integration of the hip at 10 ms
 
 
@@ -89,12 +90,6 @@ def test_zero_command_brings_the_gait_to_rest_at_home():
     targets = gait.step(t, 0.0, 0.0)
     for leg, pose in targets.arch_poses.items():
         assert np.allclose(pose, GEOMETRY.legs[leg].home_pose)
-
-
-def test_se2_helpers_invert():
-    a = np.array([0.3, -0.2, 0.7])
-    assert se2_compose(a, se2_inverse(a)) == pytest.approx(np.zeros(3), abs=1e-15)
-    assert se2_exp(0.2, 0.0, 2.0) == pytest.approx([0.4, 0.0, 0.0])
 
 
 def test_gait_outside_the_workspace_is_rejected():

@@ -7,10 +7,10 @@ import pytest
 from iapf_common.parameters import ParameterError, load_ros_params_file, validate
 from iapf_common.paths import config_file
 
+from hybrid_leg_kinematics.configuration import GEOMETRY_RULES, RULES, load_robot_geometry
 from hybrid_leg_kinematics.geometry import (auxiliary_lengths_m, auxiliary_rod_ends_m, check_pose,
-                                            load_robot_geometry, main_cylinder_lengths_m, pose_matrix,
-                                            universal_joint_angles_rad)
-from hybrid_leg_kinematics.params import GEOMETRY_PARAMETERS, GEOMETRY_RULES, PARAMETERS, RULES
+                                            main_cylinder_lengths_m, pose_matrix, universal_joint_angles_rad)
+from hybrid_leg_kinematics.params import GEOMETRY_PARAMETERS, PARAMETERS
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +19,7 @@ def geometry():
 
 
 def test_geometry_file_matches_parameter_defaults():
-    values = load_ros_params_file(config_file("robot_geometry.yaml"), "hybrid_leg_kinematics")
+    values = load_ros_params_file(config_file("robot_geometry.yaml", "hybrid_leg_kinematics"), "hybrid_leg_kinematics")
     defaults = {spec.name: spec.default for spec in GEOMETRY_PARAMETERS}
     assert set(values) == set(defaults)
     for name, value in values.items():
@@ -27,7 +27,8 @@ def test_geometry_file_matches_parameter_defaults():
 
 
 def test_node_parameter_file_validates():
-    values = load_ros_params_file(config_file("hybrid_leg_kinematics.yaml"), "hybrid_leg_kinematics")
+    values = load_ros_params_file(config_file("hybrid_leg_kinematics.yaml", "hybrid_leg_kinematics"),
+                                  "hybrid_leg_kinematics")
     assert validate(PARAMETERS, values, RULES)["mode"] == "wheel"
 
 

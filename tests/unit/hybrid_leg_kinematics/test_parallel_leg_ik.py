@@ -3,7 +3,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hybrid_leg_kinematics.geometry import load_robot_geometry, main_cylinder_lengths_m, pose_matrix
+from hybrid_leg_kinematics.configuration import load_robot_geometry
+from hybrid_leg_kinematics.geometry import main_cylinder_lengths_m, pose_matrix
 from hybrid_leg_kinematics.parallel_leg_ik import ParallelLegIk
 from hybrid_leg_kinematics.pinocchio_model import build_robot_model, loop_residual
 from hybrid_leg_kinematics.workspace import nearest_reachable_pose, pose_violations

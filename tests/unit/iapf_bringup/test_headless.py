@@ -18,7 +18,7 @@ from iapf_bringup.headless import HeadlessSensors, OBSERVATION_KEYS, load_config
 
 
 def scenario(name):
-    return load_scenario(config_file(f"scenarios/{name}.yaml"))
+    return load_scenario(config_file(f"scenarios/{name}.yaml", "sim_world"))
 
 
 def record_observations(name, sim_s):
@@ -66,7 +66,7 @@ def test_observation_holds_sensor_messages_only():
 
 def test_sensor_rates_follow_the_parameter_files():
     seen = record_observations("collinear_5_3", 10.0)
-    lidar = load_ros_params_file(config_file("lidar_sim.yaml"), "lidar_sim")
+    lidar = load_ros_params_file(config_file("lidar_sim.yaml", "uwb_lidar_sim"), "lidar_sim")
     scans = [scan for obs, _ in seen for scan in obs["scans"]]
     stamps = np.array([scan.t_s for scan in scans])
     expected = np.arange(len(stamps)) / lidar["rate_hz"]
@@ -80,8 +80,8 @@ def test_sensor_rates_follow_the_parameter_files():
 def test_config_comes_from_the_files_with_scenario_overrides():
     arena = scenario("experiment_arena")
     config = load_config(arena)
-    planner_file = load_ros_params_file(config_file("iapf_planner.yaml"), "iapf_planner")
-    uwb_file = load_ros_params_file(config_file("uwb_sim.yaml"), "uwb_sim")
+    planner_file = load_ros_params_file(config_file("iapf_planner.yaml", "iapf_planner"), "iapf_planner")
+    uwb_file = load_ros_params_file(config_file("uwb_sim.yaml", "uwb_lidar_sim"), "uwb_sim")
     assert config.planner["robot_speed_mps"] == arena.planner_overrides["robot_speed_mps"] == 0.5
     assert config.planner["distance_factor"] == planner_file["distance_factor"]
     assert config.uwb["nlos_bias_max_m"] == uwb_file["nlos_bias_max_m"]
@@ -94,7 +94,7 @@ def test_config_comes_from_the_files_with_scenario_overrides():
 
 def test_changed_parameter_file_changes_the_sensor(tmp_path, monkeypatch):
     copy = tmp_path / "config"
-    shutil.copytree(config_dir(), copy)
+    shutil.copytree(config_dir("uwb_lidar_sim"), copy)
     lidar_file = copy / "lidar_sim.yaml"
     document = yaml.safe_load(lidar_file.read_text())
     document["lidar_sim"]["ros__parameters"]["beam_count"] = 90

@@ -3,7 +3,7 @@ import yaml
 import pytest
 from mcap_ros2._dynamic import generate_dynamic
 
-from iapf_bringup import mcap_layout as layout
+from iapf_bringup.bags import mcap_layout as layout
 
 
 def test_laserscan_definition_has_nested_blocks_in_rosbag2_order():

@@ -17,10 +17,10 @@ from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.reader import read_ros2_messages
 
-from iapf_bringup import mcap_layout as layout
-from iapf_bringup.bag_reader import (RECOVER_COMMAND, RECOVER_HINT, BagReadError, bag_files, inspect_bag, iter_bag,
+from iapf_bringup.bags import mcap_layout as layout
+from iapf_bringup.bags.bag_reader import (RECOVER_COMMAND, RECOVER_HINT, BagReadError, bag_files, inspect_bag, iter_bag,
                                      recover_bag, run as recover_run)
-from iapf_bringup.recorder import BagWriteError, BagWriter, TopicSelection, TrailedStream
+from iapf_bringup.bags.recorder import BagWriteError, BagWriter, TopicSelection, TrailedStream
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -182,8 +182,8 @@ def test_a_trailed_stream_ends_with_exactly_the_bytes_of_the_mcap_writer(tmp_pat
 CRASHING_RECORDER = textwrap.dedent("""
     import sys, time
     from mcap_ros2._dynamic import serialize_dynamic
-    from iapf_bringup import mcap_layout as layout
-    from iapf_bringup.recorder import BagWriter
+    from iapf_bringup.bags import mcap_layout as layout
+    from iapf_bringup.bags.recorder import BagWriter
     TWIST = "geometry_msgs/msg/Twist"
     encode = serialize_dynamic(TWIST, layout.full_message_definition(TWIST))[TWIST]
     writer = BagWriter(sys.argv[1], max_bag_duration_s=0.1)
@@ -273,7 +273,7 @@ def test_a_killed_recording_is_recovered_into_a_closed_bag(crashed_bag, tmp_path
 
 
 def test_a_killed_recording_converts_to_rrd_with_a_warning(crashed_bag, tmp_path, capsys):
-    from iapf_bringup.bag_to_rrd import run as convert_run
+    from iapf_bringup.bags.bag_to_rrd import run as convert_run
 
     bag_dir, _ = crashed_bag
     count = len(list(iter_bag(bag_dir)))
@@ -285,7 +285,7 @@ def test_a_killed_recording_converts_to_rrd_with_a_warning(crashed_bag, tmp_path
 
 @pytest.mark.ros
 def test_a_killed_recording_plays_with_a_warning(crashed_bag, capsys):
-    from iapf_bringup.player import run as play_run
+    from iapf_bringup.bags.player import run as play_run
 
     bag_dir, _ = crashed_bag
     count = len(list(iter_bag(bag_dir)))

@@ -9,13 +9,13 @@ import rerun as rr
 from mcap_ros2._dynamic import serialize_dynamic
 from rerun.chunk import RrdReader
 
-from hybrid_leg_kinematics.geometry import load_robot_geometry
+from hybrid_leg_kinematics.configuration import load_robot_geometry
 from iapf_common.parameters import validate
-from iapf_bringup import mcap_layout as layout
-from iapf_bringup.bag_to_rrd import convert, run
-from iapf_bringup.bag_reader import BagReadError
-from iapf_bringup.recorder import BagWriter
-from iapf_bringup.rerun_mapping import (GUIDANCE_CODES, MAPPING_PARAMETERS, TIMELINE, TOPIC_TYPES, RerunMapper,
+from iapf_bringup.bags import mcap_layout as layout
+from iapf_bringup.bags.bag_to_rrd import convert, run
+from iapf_bringup.bags.bag_reader import BagReadError
+from iapf_bringup.bags.recorder import BagWriter
+from iapf_bringup.bags.rerun_mapping import (GUIDANCE_CODES, MAPPING_PARAMETERS, TIMELINE, TOPIC_TYPES, RerunMapper,
                                         arrow_of, blueprint, grid_image, marker_geometry, planner_parameters)
 
 PARAMS = validate(MAPPING_PARAMETERS, {"heatmap_period_s": 0.5, "heatmap_half_extent_m": 2.0})

@@ -4,15 +4,17 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from iapf_bringup import speed, suite
+from iapf_bringup.evaluation import speed
+from iapf_bringup.evaluation.harness import longest_no_approach_s
+from iapf_bringup.evaluation.report import speed_section
 
 
 def test_speed_section_reports_ratios_of_the_measured_figures():
-    figures = suite.SpeedFigures(
+    figures = speed.SpeedFigures(
         costs={360: {"apf": 0.1, "iapf": 0.12, "dwa": 5.0}}, throughput={1: 120.0, 2: 180.0}, throughput_worlds=6,
         ik_times_s=np.array([0.001, 0.003]), graph_scenario="u_trap_5_3", graph_sim_s=100.0, graph_wall_s=4.0,
         graph_outcome="goal_reached")
-    text = suite.speed_section(figures)
+    text = speed_section(figures)
     assert "| 360 | 0.100 | 0.120 | 5.000 | 1.20 | 50.00 |" in text
     assert "Speed-up with 2 workers: 1.50x." in text
     assert "mean 2.00 ms, max 3.00 ms | 2.0% / 3.0% of the 100 ms control period" in text
@@ -33,7 +35,7 @@ def test_longest_no_approach_is_the_longest_wait_for_a_half_metre_approach_to_a_
     angle = np.where((times_s > 10.0) & (times_s <= 30.0), 0.1 * (times_s - 10.0), 0.0)
     poses = np.column_stack([10.0 - distance_m * np.cos(angle), -distance_m * np.sin(angle), np.zeros_like(angle)])
     result = SimpleNamespace(times_s=times_s, poses=poses, goal_positions=np.tile([10.0, 0.0], (len(times_s), 1)))
-    assert suite.longest_no_approach_s(result, 0.5) == pytest.approx(20.0 + 1.0, abs=0.11)  # + 1 s to gain 0.5 m
+    assert longest_no_approach_s(result, 0.5) == pytest.approx(20.0 + 1.0, abs=0.11)  # + 1 s to gain 0.5 m
     moving = SimpleNamespace(times_s=times_s, poses=np.zeros((len(times_s), 3)),
                              goal_positions=np.column_stack([10.0 + 0.2 * times_s, np.zeros_like(times_s)]))
-    assert suite.longest_no_approach_s(moving, 0.5) <= 2.5 + 1e-9  # a goal that moves on restarts the wait
+    assert longest_no_approach_s(moving, 0.5) <= 2.5 + 1e-9  # a goal that moves on restarts the wait

@@ -1,9 +1,9 @@
-"""Named worlds and benchmark families (iapf_bringup.worlds): speeds, splits, and clear errors."""
+"""Named worlds and benchmark families (iapf_bringup.evaluation.worlds): speeds, splits, and clear errors."""
 import pytest
 
 from iapf_common.cli import UsageError
 from iapf_bringup.headless import load_config
-from iapf_bringup.worlds import FAMILIES, RANDOM_SPEED_MPS, family_sets, is_generated, load_world
+from iapf_bringup.evaluation.worlds import FAMILIES, RANDOM_SPEED_MPS, family_sets, is_generated, load_world
 
 
 def cruise_mps(name):

@@ -7,7 +7,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from iapf_planner.occupancy_grid import GridGeometry, GridLayers, edge_distance_m
+from iapf_planner.guidance.occupancy_grid import GridGeometry, GridLayers, edge_distance_m
 
 NEIGHBOURS = ((-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1))
 

@@ -4,10 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from iapf_planner.collision_monitor import (APPROACH, CLEAR, SLOWDOWN, STOP, CollisionZones, StoppingBound,
-                                            free_distance_m, limit_twist, points_in_frame, points_in_sector,
-                                            raw_scan_points_base, relative_pose, stopping_speed_mps,
-                                            transform_points, zone_state)
+from iapf_planner.safety.collision_monitor import (APPROACH, CLEAR, SLOWDOWN, STOP, CollisionZones, StoppingBound,
+                                            free_distance_m, limit_twist, points_in_sector, raw_scan_points_base,
+                                            stopping_speed_mps, zone_state)
 
 ZONES = CollisionZones(robot_radius_m=0.5, stop_margin_m=0.1, slowdown_margin_m=0.3, slowdown_ratio=0.5,
                        half_angle_rad=math.pi / 2, min_points=3)
@@ -60,14 +59,6 @@ def test_the_zone_is_a_sector_of_the_half_angle():
     beside = np.array([[0.0, 0.55], [0.01, -0.55], [0.02, 0.55]])
     assert points_in_sector(beside, 0.6, 1.0, math.pi / 2) == 3
     assert points_in_sector(beside, 0.6, 1.0, math.radians(60.0)) == 0
-
-
-def test_frames_round_trip():
-    pose = (1.0, -2.0, 0.7)
-    points = np.array([[0.3, 0.4], [-1.0, 2.0]])
-    np.testing.assert_allclose(points_in_frame(pose, transform_points(pose, points)), points, atol=1e-12)
-    np.testing.assert_allclose(relative_pose((1.0, 1.0, math.pi / 2), (1.0, 2.0, math.pi)), [1.0, 0.0, math.pi / 2],
-                               atol=1e-12)
 
 
 @pytest.mark.parametrize("decel_mps2, reaction_s, speed_mps", [(1.0, 0.0, 1.0), (1.0, 0.3, 2.0), (3.0, 0.3, 2.0),

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from iapf_common.parameters import ParameterError
-from iapf_planner.dwa import (DwaLimits, DwaParams, DwaPlanner, admissible, braking_pose, dynamic_window,
+from iapf_planner.baselines.dwa import (DwaLimits, DwaParams, DwaPlanner, admissible, braking_pose, dynamic_window,
                               free_arc_m, heading_term, rollout)
 from iapf_planner.params import default_params
-from iapf_planner.planner import PlannerInput
+from iapf_planner.potential.planner import PlannerInput
 
 LIMITS = DwaLimits(max_speed_mps=0.5, max_turn_rate_radps=1.5, max_accel_mps2=1.0, max_angular_accel_radps2=6.0,
                    control_period_s=0.1, robot_radius_m=0.5, goal_tolerance_m=0.2)

@@ -1,11 +1,12 @@
 """Evasion (evasion.py): predicted times to collision on motion primitives, and the twist that leaves a moving
 obstacle's lane instead of stopping in it."""
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from iapf_planner.evasion import EvasionLimits, evasive_twist, times_to_collision
+from iapf_planner.safety.evasion import EvasionLimits, evasive_twist, times_to_collision
 
 LIMITS = EvasionLimits(radius_m=0.7, max_speed_mps=0.5, max_accel_mps2=1.0, max_decel_mps2=1.0,
                        max_turn_rate_radps=2.0, max_angular_accel_radps2=4.0, horizon_s=4.0,
@@ -48,7 +49,7 @@ def test_a_safe_command_is_kept():
                          0.3) == (0.4, 0.1, False)
 
 
-def closed_loop(center, velocity, steps=80, dt_s=0.1):
+def closed_loop(center, velocity, steps=80, dt_s=0.1, limits=LIMITS):
     """The robot commanded to drive +x at 0.5 m/s, the evasion between command and unicycle; the walker moves on.
     Returns the smallest clearance between the body (0.5 m) and the walker (0.3 m)."""
     x = np.zeros(3)
@@ -61,7 +62,7 @@ def closed_loop(center, velocity, steps=80, dt_s=0.1):
         points, point_velocity = walker(walker_xy, walker_velocity)
         points_base = (points - x[:2]) @ to_base
         v, omega, _ = evasive_twist(0.5, 0.0, v, omega, points_base, point_velocity @ to_base, np.zeros((0, 2)),
-                                    LIMITS, 1.0, 0.3)
+                                    limits, 1.0, 0.3)
         x = x + dt_s * np.array([v * c, v * s, omega])
         walker_xy = walker_xy + dt_s * walker_velocity
         nearest = min(nearest, float(np.hypot(*(walker_xy - x[:2]))) - 0.8)
@@ -73,3 +74,11 @@ def closed_loop(center, velocity, steps=80, dt_s=0.1):
                                               ((3.0, -3.0), (0.0, 0.6))])     # crossing at right angles
 def test_the_evasion_keeps_the_body_clear_of_a_walker(center, velocity):
     assert closed_loop(center, velocity) > 0.0
+
+
+def test_an_evasion_at_the_platforms_top_speed_escapes_a_walker_the_cruise_speed_cannot():
+    """Cruising at 0.5 m/s, a walker at 1.2 m/s 2 m behind: primitives capped at the cruise speed are caught,
+    primitives up to the platform's 1 m/s (``evasion_max_speed_mps``) leave its lane in time."""
+    center, velocity = (-2.0, 0.0), (1.2, 0.0)
+    assert closed_loop(center, velocity) < 0.0
+    assert closed_loop(center, velocity, limits=dataclasses.replace(LIMITS, max_speed_mps=1.0)) > 0.1

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from iapf_planner import fields
+from iapf_planner.potential import fields
 
 K_AX, K_RX, RHO0, D0, N = 200.0, 1000.0, 2.0, 2.0, 2.0
 GOAL = np.array([3.0, -1.0])

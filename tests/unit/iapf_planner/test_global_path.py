@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from iapf_planner.global_path import (FOUND, OUTSIDE_GRID, UNSOLVABLE, GlobalPath, GridGraph, ReplanPolicy,
+from iapf_planner.guidance.global_path import (FOUND, OUTSIDE_GRID, UNSOLVABLE, GlobalPath, GridGraph, ReplanPolicy,
                                       _cheapest_path, path_blocked, plan_path, replan_reason, segments_clear)
-from iapf_planner.occupancy_grid import GridGeometry, GridLayers
+from iapf_planner.guidance.occupancy_grid import GridGeometry, GridLayers
 
 _spec = importlib.util.spec_from_file_location("grid_reference", Path(__file__).with_name("grid_reference.py"))
 reference = importlib.util.module_from_spec(_spec)

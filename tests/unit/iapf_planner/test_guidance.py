@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from iapf_common.parameters import ParameterError
-from iapf_planner.global_path import OUTSIDE_GRID, UNSOLVABLE, distance_to_polyline_m, plan_path
-from iapf_planner.guidance import DIRECT, PATH, GlobalGuidance, carrot, select_target
-from iapf_planner.occupancy_grid import GridGeometry, GridLayers, SiteMap
+from iapf_planner.guidance.global_path import OUTSIDE_GRID, UNSOLVABLE, distance_to_polyline_m, plan_path
+from iapf_planner.guidance.global_guidance import DIRECT, PATH, GlobalGuidance, carrot, select_target
+from iapf_planner.guidance.occupancy_grid import GridGeometry, GridLayers, SiteMap
 from iapf_planner.params import GuidanceParams, default_params
-from iapf_planner.planner import Planner, PlannerInput
+from iapf_planner.potential.planner import Planner, PlannerInput
 from sim_world.geometry import Geometry, Wall
 
 DT_S = 0.1

@@ -1,7 +1,7 @@
 """Eq 17 local-minimum detection: force balance, two-period oscillation, added no-progress window."""
 import numpy as np
 
-from iapf_planner.local_minimum import LocalMinimumDetector
+from iapf_planner.potential.local_minimum import LocalMinimumDetector
 
 STEP_M = 0.02  # V_rob * dt of Table 1 at 0.1 s
 ATT = np.array([400.0, 0.0])

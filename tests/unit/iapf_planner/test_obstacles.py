@@ -1,8 +1,8 @@
 """Obstacle grouping: only points within R0, one obstacle per voxel, repulsion independent of scan density."""
 import numpy as np
 
-from iapf_planner import fields
-from iapf_planner.obstacles import group_obstacles
+from iapf_planner.potential import fields
+from iapf_planner.potential.obstacles import group_obstacles
 
 ROBOT = np.array([0.0, 0.0])
 

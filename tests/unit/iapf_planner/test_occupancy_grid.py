@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from iapf_planner.occupancy_grid import (GridGeometry, OccupancyGrid, beam_endpoints, distance_to_occupied_m,
+from iapf_planner.guidance.occupancy_grid import (GridGeometry, OccupancyGrid, beam_endpoints, distance_to_occupied_m,
                                          edge_distance_m, segment_cell, segment_steps)
 
 _spec = importlib.util.spec_from_file_location("grid_reference", Path(__file__).with_name("grid_reference.py"))

@@ -64,7 +64,7 @@ def test_explicit_values_win_over_the_derivation_and_the_profile():
 def test_yaml_file_sets_the_parameters_neither_derived_nor_pinned_by_the_paper_profile():
     """A value in the file would win over ``-p profile:=paper``, so the file leaves the profile's parameters
     (and the derived ones) commented out; with the file, the paper profile still gets its values."""
-    values = load_ros_params_file(config_file("iapf_planner.yaml"), "iapf_planner")
+    values = load_ros_params_file(config_file("iapf_planner.yaml", "iapf_planner"), "iapf_planner")
     paper = profile_values("paper")
     independent = {spec.name for spec in PLANNER_PARAMETERS if spec.derived is None
                    and not spec.name.startswith("robot.") and spec.name not in paper}

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from iapf_common.planner_status import FaultCode, GoalFailure, PlannerMode
 from iapf_planner.params import default_params
 from iapf_planner.pipeline import NavigationPipeline, PointMotion, ScanReading, covariance_problem
 
@@ -24,11 +25,16 @@ def feed(pipeline, t_s, robot_xy=(0.0, 0.0), goal_xy=(5.0, 0.0), scan=True, wall
         pipeline.on_scan(wall_scan(t_s, np.asarray(robot_xy), wall_x_m))
 
 
+def codes(faults) -> set:
+    return {fault.code for fault in faults}
+
+
 def test_nothing_moves_before_every_sensor_has_reported():
     pipeline = NavigationPipeline(default_params(profile="paper"))
     result = pipeline.step(0.0)
     assert result.output is None and (result.cmd_v_mps, result.cmd_omega_radps) == (0.0, 0.0)
-    assert set(result.faults) == {"no scan yet", "no pose yet", "no odom yet"}
+    assert codes(result.faults) == {FaultCode.NO_SCAN, FaultCode.NO_POSE, FaultCode.NO_ODOM}
+    assert result.mode == PlannerMode.HOLD
 
 
 def test_fresh_data_drives_toward_the_goal_and_a_stale_scan_stops_the_robot():
@@ -40,7 +46,7 @@ def test_fresh_data_drives_toward_the_goal_and_a_stale_scan_stops_the_robot():
     for k in range(5, 12):
         feed(pipeline, 0.1 * k, scan=False)
         result = pipeline.step(0.1 * k)
-    assert result.cmd_v_mps == 0.0 and any(f.startswith("scan stale") for f in result.faults)
+    assert result.cmd_v_mps == 0.0 and codes(result.faults) == {FaultCode.SCAN_STALE}
 
 
 def test_scan_points_are_placed_in_the_map_frame():
@@ -57,7 +63,8 @@ def test_scan_points_are_placed_in_the_map_frame():
 def test_a_clock_jumping_back_is_reported():
     pipeline = NavigationPipeline(default_params(profile="paper"))
     feed(pipeline, 10.0)
-    assert any("future" in fault for fault in pipeline.faults(5.0))
+    assert codes(pipeline.faults(5.0)) == {FaultCode.SCAN_FROM_FUTURE, FaultCode.POSE_FROM_FUTURE,
+                                           FaultCode.ODOM_FROM_FUTURE}
 
 
 def test_point_motion_estimates_constant_velocity():
@@ -103,7 +110,7 @@ def test_malformed_scans_are_rejected_reported_and_hold_the_robot(scan, reason):
     assert reason in pipeline.on_scan(scan)
     result = pipeline.step(0.4)
     assert (result.cmd_v_mps, result.cmd_omega_radps) == (0.0, 0.0) and result.status == "hold"
-    assert any(f.startswith("scan rejected") for f in result.faults) and pipeline.rejections == {"scan": 1}
+    assert codes(result.faults) == {FaultCode.SCAN_REJECTED} and pipeline.rejections == {"scan": 1}
     pipeline.on_scan(wall_scan(0.45, np.zeros(2), 20.0))
     assert pipeline.step(0.45).faults == ()
 
@@ -154,7 +161,8 @@ def test_monitor_points_follow_the_odometry_between_scans():
 def test_a_goal_inside_an_obstacle_fails_and_holds_the_robot():
     pipeline = NavigationPipeline(default_params(profile="paper"))
     result = drive(pipeline, 0.0, 5, goal_xy=(2.0, 0.0), wall_x_m=2.2)[-1]
-    assert result.status.startswith("failed: goal inside an obstacle") and result.mode == "failed"
+    assert result.failure == GoalFailure.GOAL_BLOCKED and result.mode == PlannerMode.FAILED
+    assert result.status.startswith("failed: ")  # and the words for people
     assert (result.cmd_v_mps, result.cmd_omega_radps) == (0.0, 0.0)
     assert drive(pipeline, 0.5, 3, goal_xy=(1.0, 0.0), wall_x_m=2.2)[-1].status == "ok"
 
@@ -169,7 +177,7 @@ def test_no_progress_runs_bounded_recoveries_then_fails():
     backing = [r for r in results if r.mode == "recovery"]
     assert backing and all(r.cmd_v_mps == -0.1 and r.cmd_omega_radps == 0.0 for r in backing)
     final = results[-1]
-    assert final.status.startswith("failed: no progress") and final.recoveries == 2
+    assert final.failure == GoalFailure.NO_PROGRESS and final.mode == PlannerMode.FAILED and final.recoveries == 2
     assert (final.cmd_v_mps, final.cmd_omega_radps) == (0.0, 0.0)
     assert drive(pipeline, 20.0, 1, goal_xy=(0.0, 5.0))[-1].recoveries == 0  # a new goal starts afresh
 
@@ -178,10 +186,11 @@ def test_a_clock_jumping_back_clears_the_history_and_holds_until_fresh_data():
     pipeline = NavigationPipeline(default_params(profile="paper"))
     assert drive(pipeline, 0.0, 30)[-1].cmd_v_mps > 0.1
     jumped = pipeline.step(1.0)
-    assert jumped.cmd_v_mps == 0.0 and "clock jumped back" in jumped.faults[0] and pipeline.clock_jumps == 1
-    assert {"no scan yet", "no pose yet", "no odom yet"} <= set(jumped.faults)
+    assert jumped.cmd_v_mps == 0.0 and pipeline.clock_jumps == 1
+    assert codes(jumped.faults) == {FaultCode.CLOCK_JUMPED_BACK, FaultCode.NO_SCAN, FaultCode.NO_POSE,
+                                    FaultCode.NO_ODOM}
     pipeline.on_odometry(4.0, (0.0, 0.0), 0.0, 0.0)  # a late message of the old timeline
-    assert any("from the future" in f for f in pipeline.step(1.05).faults)
+    assert FaultCode.ODOM_FROM_FUTURE in codes(pipeline.step(1.05).faults)
     assert drive(pipeline, 1.1, 10)[-1].cmd_v_mps > 0.1
 
 
@@ -214,3 +223,21 @@ def test_non_finite_or_invalid_readings_are_dropped_and_counted(call, source):
 ])
 def test_covariance_problem_accepts_only_finite_symmetric_positive_definite(covariance, usable):
     assert (covariance_problem(covariance) is None) == usable
+
+
+def test_a_live_reconfigure_keeps_the_state_and_applies_the_new_values():
+    pipeline = NavigationPipeline(default_params(profile="paper"))
+    for k in range(5):
+        feed(pipeline, 0.1 * k)
+        before = pipeline.step(0.1 * k)
+    pose, tracker, planner, recovery = pipeline.pose, pipeline.tracker, pipeline.planner, pipeline.recovery
+    pipeline.reconfigure(default_params(profile="paper", robot_speed_mps=0.1, stop_zone_margin_m=0.2,
+                                        required_movement_radius_m=0.4))
+    assert (pipeline.pose, pipeline.tracker, pipeline.planner, pipeline.recovery) == (pose, tracker, planner,
+                                                                                       recovery)
+    assert pipeline.recovery.checker.required_movement_radius_m == 0.4
+    assert pipeline._zones.stop_radius_m == pytest.approx(pipeline.params.robot_radius_m + 0.2)
+    feed(pipeline, 0.5)
+    result = pipeline.step(0.5)
+    assert result.faults == () and result.output is not None
+    assert 0.1 <= result.cmd_v_mps < before.cmd_v_mps  # braking toward the new speed from the kept command

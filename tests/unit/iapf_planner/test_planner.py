@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from iapf_planner.params import default_params
-from iapf_planner.planner import Planner, PlannerInput
+from iapf_planner.potential.planner import Planner, PlannerInput
 
 DT_S = 0.1
 

@@ -1,7 +1,7 @@
 """UWB + odometry fusion: converges to the truth, rejects NaN fixes, beats raw UWB noise, removes heading drift."""
 import numpy as np
 
-from iapf_planner.pose_estimation import PoseEstimator
+from iapf_planner.perception.pose_estimation import PoseEstimator
 
 
 def drive(estimator, rng, steps=300, dt=0.1, odom_drift_xy=(0.01, -0.005), uwb_sigma_m=0.1):

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from iapf_planner import fields
+from iapf_planner.potential import fields
 from iapf_planner.params import default_params
-from iapf_planner.planner import Planner, PlannerInput
-from iapf_planner.potential_map import potential_map
+from iapf_planner.potential.planner import Planner, PlannerInput
+from iapf_planner.potential.potential_map import potential_map
 
 
 @pytest.mark.parametrize("algorithm", ["apf", "iapf"])

@@ -1,7 +1,7 @@
 """Progress checker (Nav2 simple progress checker), back-off and bounded recoveries."""
 import numpy as np
 
-from iapf_planner.progress import (PROGRESS, STUCK, WAITING, BackOff, GoalApproachChecker, ProgressChecker,
+from iapf_planner.safety.progress import (PROGRESS, STUCK, WAITING, BackOff, GoalApproachChecker, ProgressChecker,
                                    RecoverySupervisor)
 
 GOAL_XY = (10.0, 0.0)

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from iapf_planner.scan import scan_to_points
+from iapf_planner.perception.scan import scan_to_points
 
 
 def test_points_in_the_map_frame():

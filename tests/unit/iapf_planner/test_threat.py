@@ -7,8 +7,8 @@ import pytest
 
 from iapf_common.robot import load_robot_values
 from iapf_planner.params import default_params
-from iapf_planner.planner import Planner, PlannerInput
-from iapf_planner.threat import influence_ranges, threat_weights, weighted_repulsion
+from iapf_planner.potential.planner import Planner, PlannerInput
+from iapf_planner.potential.threat import influence_ranges, threat_weights, weighted_repulsion
 
 RADIUS_M, SAFETY_M = 0.3, 0.6
 

@@ -4,8 +4,8 @@ import pytest
 
 from iapf_planner.params import default_params
 from iapf_planner.pipeline import NavigationPipeline, ScanReading
-from iapf_planner.planner import Planner
-from iapf_planner.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion, cluster_points
+from iapf_planner.potential.planner import Planner
+from iapf_planner.perception.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion, cluster_points
 
 SCAN_PERIOD_S = 1.0 / 6.0  # Delta-1A rate
 

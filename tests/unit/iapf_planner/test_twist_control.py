@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from iapf_planner.twist_control import SpeedRegulation, TwistController, regulated_speed
+from iapf_planner.potential.twist_control import SpeedRegulation, TwistController, regulated_speed
 
 
 def controller():

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from iapf_planner.virtual_target import (LEFT, RIGHT, VirtualTarget, mirrored_target, segment_clearance,
+from iapf_planner.potential.virtual_target import (LEFT, RIGHT, VirtualTarget, mirrored_target, segment_clearance,
                                          tangent_point, trap_members)
 
 S, RHO0 = 1.0, 2.0

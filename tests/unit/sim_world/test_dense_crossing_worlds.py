@@ -167,7 +167,7 @@ def test_family_keeps_the_first_solvable_seeds_in_order_and_the_splits_are_disjo
 
 
 def test_dense_parameters_are_checked():
-    with pytest.raises(ParameterError, match="fill_min must not exceed fill_max"):
+    with pytest.raises(ParameterError, match="fill_min .* must not exceed fill_max"):
         dense_clutter_world({"fill_min": 0.4, "fill_max": 0.2})
     with pytest.raises(ParameterError, match="half of cell_size_m"):
         dense_clutter_world({"cylinder_radius_m": 0.1})

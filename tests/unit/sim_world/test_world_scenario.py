@@ -12,7 +12,7 @@ from sim_world.scenario import ScenarioError, load_scenario
 from sim_world.site_map import FREE, OCCUPIED, site_map
 from sim_world.world import Bounds, MovingObstacle, World, free_space_connected
 
-SCENARIOS = sorted((config_dir() / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted((config_dir("sim_world") / "scenarios").glob("*.yaml"))
 
 
 def _world_with_moving_disc():
@@ -52,14 +52,15 @@ def test_every_scenario_file_loads(path):
 
 
 def test_arena_and_variants():
-    arena = load_scenario(config_dir() / "scenarios" / "experiment_arena.yaml")
+    arena = load_scenario(config_dir("sim_world") / "scenarios" / "experiment_arena.yaml")
     assert arena.planner_overrides == {"robot_speed_mps": 0.5}
     assert arena.dt_s == pytest.approx(0.1)
     assert (arena.world.bounds.x_max_m, arena.world.bounds.y_max_m) == (15.5, 25.0)
     np.testing.assert_allclose(arena.world.goal_position(0.0), [5.0, 21.0])
     pedestrian = arena.world.moving_obstacles[0]
     assert np.hypot(*pedestrian.motion.velocity(1.0)) == pytest.approx(0.3)
-    variants = [load_scenario(config_dir() / "scenarios" / f"arena_variant_{i:02d}.yaml") for i in range(1, 11)]
+    variants = [load_scenario(config_dir("sim_world") / "scenarios" / f"arena_variant_{i:02d}.yaml")
+                for i in range(1, 11)]
     layouts = set()
     for variant in variants:
         assert variant.robot.start_pose == arena.robot.start_pose
@@ -151,7 +152,7 @@ def test_base_cycle_and_missing_file(tmp_path):
 
 
 def test_the_site_map_marks_the_cells_a_static_surface_touches():
-    world = load_scenario(config_dir() / "scenarios" / "u_trap_5_3.yaml").world
+    world = load_scenario(config_dir("sim_world") / "scenarios" / "u_trap_5_3.yaml").world
     world_map = site_map(world, 0.1)
     bounds = world.bounds
     height, width = world_map.occupancy.shape

@@ -1,16 +1,20 @@
 """lidar_sim / uwb_sim parameter schemas: defaults validate, the config files validate, bad values are refused."""
 import pytest
 
-from iapf_common.parameters import ParameterError, load_ros_params_file, validate
+from iapf_common.parameters import ParameterError, build, load_ros_params_file, validate
 from iapf_common.paths import config_file
+from uwb_lidar_sim.lidar_model import LidarConfig
 from uwb_lidar_sim.params import LIDAR_PARAMETERS, LIDAR_RULES, UWB_PARAMETERS, UWB_RULES, anchors_xy
+from uwb_lidar_sim.uwb_ranging import UwbConfig
 
 
 def test_defaults_and_config_files_validate():
     validate(LIDAR_PARAMETERS, {}, LIDAR_RULES)
     validate(UWB_PARAMETERS, {}, UWB_RULES)
-    lidar = validate(LIDAR_PARAMETERS, load_ros_params_file(config_file("lidar_sim.yaml"), "lidar_sim"), LIDAR_RULES)
-    uwb = validate(UWB_PARAMETERS, load_ros_params_file(config_file("uwb_sim.yaml"), "uwb_sim"), UWB_RULES)
+    lidar_file = load_ros_params_file(config_file("lidar_sim.yaml", "uwb_lidar_sim"), "lidar_sim")
+    uwb_file = load_ros_params_file(config_file("uwb_sim.yaml", "uwb_lidar_sim"), "uwb_sim")
+    lidar = validate(LIDAR_PARAMETERS, lidar_file, LIDAR_RULES)
+    uwb = validate(UWB_PARAMETERS, uwb_file, UWB_RULES)
     assert lidar["beam_count"] == 360 and lidar["range_min_m"] < lidar["range_max_m"]
     assert anchors_xy(uwb).tolist()[:3] == [[0.0, 0.0], [15.5, 0.0], [0.0, 25.0]]
 
@@ -36,3 +40,10 @@ def test_bad_lidar_values_are_refused(values, message):
 def test_bad_uwb_values_are_refused(values, message):
     with pytest.raises(ParameterError, match=message):
         validate(UWB_PARAMETERS, values, UWB_RULES)
+
+
+def test_the_model_configs_are_the_declaration_no_second_copy_of_the_defaults():
+    assert build(UwbConfig, validate(UWB_PARAMETERS, {}, UWB_RULES)) == UwbConfig()
+    assert build(LidarConfig, validate(LIDAR_PARAMETERS, {}, LIDAR_RULES)) == LidarConfig()
+    assert UwbConfig().dropout_probability == 0.02  # the value config/uwb_sim.yaml and the nodes use
+    assert not any(spec.live for spec in UWB_PARAMETERS + LIDAR_PARAMETERS)  # the models are built once

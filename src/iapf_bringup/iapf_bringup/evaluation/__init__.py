@@ -1,0 +1,1 @@
+"""Headless evaluation: the closed loop without ROS, named worlds and benchmark families, one episode harness on a replaceable engine, its tables, figures and pages, and the two front ends (evaluate, benchmark_suite)."""

@@ -1,0 +1,1 @@
+"""Baselines the benchmarks compare against: the dynamic window approach (Fox, Burgard, Thrun 1997)."""

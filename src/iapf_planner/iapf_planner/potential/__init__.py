@@ -1,0 +1,1 @@
+"""The potential fields and what steers them (Tang et al., Sensors 2024): classic APF and IAPF forces (Eqs 1-12), obstacle grouping, threat weighting, local-minimum detection (Eq 17), the symmetric dynamic virtual target (Eqs 19-22), twist control and the Planner that combines them."""

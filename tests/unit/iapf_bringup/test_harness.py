@@ -1,0 +1,69 @@
+"""The episode harness of evaluate and benchmark_suite: engines, episode rows, reference columns, tables."""
+import math
+
+import pytest
+
+from iapf_common.cli import UsageError
+from iapf_bringup.evaluation import report
+from iapf_bringup.evaluation.engine import in_this_process, parallel_map, process_pool
+from iapf_bringup.evaluation.evaluate import load_named
+from iapf_bringup.evaluation.harness import Episode, WorldReferences, run_episodes, tracks_of, with_references
+
+
+def reversed_engine(function, tasks):
+    """An engine that finishes the tasks last to first."""
+    for index in reversed(range(len(tasks))):
+        yield index, function(tasks[index])
+
+
+def test_parallel_map_returns_the_outputs_in_input_order_whatever_order_they_finish_in():
+    assert parallel_map(str, [3, 1, 2], reversed_engine) == ["3", "1", "2"]
+    assert parallel_map(abs, [-2, 5, -7], process_pool(2)) == [2, 5, 7]
+    assert process_pool(1) is in_this_process
+
+
+def test_an_episode_gives_one_row_and_its_track():
+    episodes = [Episode("corridor_empty_0", "iapf", timeout_s=3.0), Episode("corridor_empty_0", "dwa", timeout_s=3.0)]
+    outputs = run_episodes(episodes, progress=False)
+    assert [(o.row["world"], o.row["planner"]) for o in outputs] == [("corridor_empty_0", "iapf"),
+                                                                     ("corridor_empty_0", "dwa")]
+    for output in outputs:
+        row, track = output.row, output.track
+        assert row["outcome"] == "timeout" and row["timeout"] and not row["success"]
+        assert row["duration_s"] == pytest.approx(3.0) and math.isnan(row["time_s"])
+        assert row["contact"] == "" and math.isnan(row["guidance_pct"])
+        assert row["min_surface_m"] == pytest.approx(row["min_clearance_m"] + 0.5)  # the 0.5 m robot radius
+        assert len(track.poses) == len(track.goals_xy) == len(track.times_s) == 31
+    assert set(tracks_of(outputs)) == {("corridor_empty_0", "iapf"), ("corridor_empty_0", "dwa")}
+
+
+def test_reference_columns_score_a_success_and_zero_a_failure():
+    references = WorldReferences(shortest_m=10.0, optimal_time_s=10.0, explore_m=12.5)
+    success = with_references({"success": True, "path_length_m": 12.5, "time_s": 40.0}, references)
+    assert success["barn"] == pytest.approx(10.0 / 40.0)
+    assert success["path_ratio"] == pytest.approx(1.25) and success["explore_ratio"] == pytest.approx(1.0)
+    fast = with_references({"success": True, "path_length_m": 10.0, "time_s": 5.0}, references)
+    assert fast["barn"] == pytest.approx(0.5)  # AT clipped to 2 OT
+    failure = with_references({"success": False, "path_length_m": 3.0, "time_s": math.nan}, references)
+    assert failure["barn"] == 0.0 and math.isnan(failure["path_ratio"]) and math.isnan(failure["explore_ratio"])
+    assert not WorldReferences(math.inf, math.inf, math.inf).solvable and references.solvable
+
+
+def test_evaluate_names_its_option_for_an_unknown_scenario():
+    with pytest.raises(UsageError, match=r"^--scenarios u_trap: no such scenario \(did you mean 'u_trap_5_3'\?\)"):
+        load_named("u_trap")
+    assert load_named("random_3").timeout_s == 150.0
+
+
+def test_tables_show_nan_as_a_dash_and_evaluate_shows_booleans_as_yes_no():
+    row = {"world": "w", "planner": "iapf", "outcome": "timeout", "success": False, "collision": True,
+           "min_clearance_m": -0.01, "min_surface_m": 0.49, "path_length_m": 3.0, "time_s": math.nan,
+           "duration_s": 10.0, "compute_ms_mean": 1.234, "compute_ms_max": 2.0, "oscillations": 4,
+           "pose_error_rms_m": 0.1}
+    lines = report.results_table([row]).splitlines()
+    assert lines[0].startswith("| scenario | algorithm | outcome | success |") and lines[1] == "|" + "---|" * 14
+    assert lines[2] == "| w | iapf | timeout | no | yes | -0.01 | 0.49 | 3.00 | - | 10.00 | 1.23 | 2.00 | 4 | 0.10 |"
+    assert report.cell(True) == "True" and report.cell(0.12345, 3) == "0.123"
+    rates = report.success_rates([{**row, "success": True, "collision": False}, row], ["w"], ["iapf"])
+    assert rates == {"iapf": {"episodes": 2, "success": 0.5, "collision": 0.5}}
+    assert report.rates_table({"set": rates}).splitlines()[2] == "| set | 2 | 50 % | 50 % |"
