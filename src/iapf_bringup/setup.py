@@ -23,6 +23,7 @@ setup(
         'demo = iapf_bringup.demo:main',
         'evaluate = iapf_bringup.evaluation.evaluate:main',
         'benchmark_suite = iapf_bringup.evaluation.suite:main',
+        'tune = iapf_bringup.evaluation.tune:main',
         'bag_recorder = iapf_bringup.bags.recorder_node:main',
         'bag_play = iapf_bringup.bags.player:main',
         'rerun_bridge = iapf_bringup.bags.rerun_bridge:main',

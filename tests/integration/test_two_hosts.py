@@ -7,7 +7,6 @@ watchdogs (sim_world's stale-command stop); the link restored, the run resumes a
 Needs root (``ip netns``); without it the test fails and says so.
 """
 import io
-import os
 import re
 import subprocess
 import sys
@@ -21,7 +20,6 @@ from iapf_common.dds import DomainClaim, network_environment
 
 pytestmark = pytest.mark.integration
 
-SENSOR_ADDRESS, ROBOT_ADDRESS, PREFIX_LENGTH = "10.200.1.1", "10.200.1.2", 24
 SENSOR_NODES = ("sim_world", "lidar_sim", "uwb_sim")
 ROBOT_NODES = ("iapf_planner", "hybrid_leg_kinematics")
 SHORT_RUN = """
@@ -41,56 +39,6 @@ LOCKSTEP_TIMEOUT_S = 0.5
 STOP_WITHIN_SIM_S = 1.5
 
 
-def ip(*args: str) -> None:
-    result = subprocess.run(["ip", *args], capture_output=True, text=True, timeout=10)
-    if result.returncode != 0:
-        pytest.fail(f"`ip {' '.join(args)}` failed ({result.returncode}): {result.stderr.strip()}; this test "
-                    f"needs root and network namespaces (ip netns, veth) to split the graph over two hosts")
-
-
-class TwoHosts:
-    """Two namespaces ``sensor`` and ``robot`` joined by a veth pair; deleting the namespaces deletes the pair."""
-
-    def __init__(self) -> None:
-        tag = str(os.getpid())
-        self.sensor, self.robot = f"iapf_sensor_{tag}", f"iapf_robot_{tag}"
-        self.sensor_link, self.robot_link = f"iapfs{tag}", f"iapfr{tag}"
-        self.created: list[str] = []
-
-    def create(self) -> None:
-        for namespace in (self.sensor, self.robot):
-            ip("netns", "add", namespace)
-            self.created.append(namespace)
-        ip("link", "add", self.sensor_link, "netns", self.sensor, "type", "veth",
-           "peer", "name", self.robot_link, "netns", self.robot)
-        for namespace, link, address in ((self.sensor, self.sensor_link, SENSOR_ADDRESS),
-                                         (self.robot, self.robot_link, ROBOT_ADDRESS)):
-            ip("-n", namespace, "addr", "add", f"{address}/{PREFIX_LENGTH}", "dev", link)
-            ip("-n", namespace, "link", "set", "lo", "up")
-            ip("-n", namespace, "link", "set", link, "up")
-
-    def set_robot_link(self, state: str) -> None:
-        ip("-n", self.robot, "link", "set", self.robot_link, state)
-
-    def delete(self) -> None:
-        for namespace in self.created:
-            subprocess.run(["ip", "netns", "del", namespace], capture_output=True, timeout=10)
-
-    @staticmethod
-    def exec_prefix(namespace: str) -> list[str]:
-        return ["ip", "netns", "exec", namespace]
-
-
-@pytest.fixture
-def hosts():
-    two_hosts = TwoHosts()
-    try:
-        two_hosts.create()
-        yield two_hosts
-    finally:
-        two_hosts.delete()
-
-
 @pytest.fixture
 def graph_domain():
     claim = DomainClaim()
@@ -98,7 +46,7 @@ def graph_domain():
     claim.release()
 
 
-def start_probe(hosts: TwoHosts, env: dict, observation: RunObservation) -> subprocess.Popen:
+def start_probe(hosts, env: dict, observation: RunObservation) -> subprocess.Popen:
     probe = subprocess.Popen(
         [*hosts.exec_prefix(hosts.sensor), sys.executable, "-m", "iapf_bringup.launch.graph_probe",
          "--domain-id", env["ROS_DOMAIN_ID"]],
@@ -115,8 +63,8 @@ def test_graph_over_two_hosts_stops_when_the_link_is_cut_and_resumes_when_restor
     nodes = episode_graph(str(scenario), summary_path, sim_overrides={"lockstep_timeout_s": LOCKSTEP_TIMEOUT_S,
                                                                        "real_time_factor": 2.0})
     assert sorted(node.name for node in nodes) == sorted(SENSOR_NODES + ROBOT_NODES)
-    sensor_env = network_environment(graph_domain, [ROBOT_ADDRESS])
-    robot_env = network_environment(graph_domain, [SENSOR_ADDRESS])
+    sensor_env = network_environment(graph_domain, [hosts.robot_address])
+    robot_env = network_environment(graph_domain, [hosts.sensor_address])
     log = io.StringIO()
     seen = RunObservation()
     processes = {"graph_probe": start_probe(hosts, sensor_env, seen)}

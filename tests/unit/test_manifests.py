@@ -30,10 +30,11 @@ ROSDEP_KEYS = {
     "tqdm": "python3-tqdm",
     "pytest": "python3-pytest",
     "pinocchio": "pinocchio",
+    "distributed": "python3-distributed",
 }
 """Third-party import name -> rosdep key; any other non-stdlib module is a ROS package of the same name."""
 
-PYPI_ONLY = {"mcap": "mcap", "mcap_ros2": "mcap-ros2-support", "rerun": "rerun-sdk"}
+PYPI_ONLY = {"mcap": "mcap", "mcap_ros2": "mcap-ros2-support", "rerun": "rerun-sdk", "optuna": "optuna"}
 """Import name -> PyPI distribution, for modules no rosdep key provides (pinned in requirements.txt)."""
 
 

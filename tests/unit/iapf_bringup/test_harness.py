@@ -5,9 +5,10 @@ import pytest
 
 from iapf_common.cli import UsageError
 from iapf_bringup.evaluation import report
-from iapf_bringup.evaluation.engine import in_this_process, parallel_map, process_pool
+from iapf_bringup.evaluation.engine import engine_for, in_this_process, parallel_map
 from iapf_bringup.evaluation.evaluate import load_named
-from iapf_bringup.evaluation.harness import Episode, WorldReferences, run_episodes, tracks_of, with_references
+from iapf_bringup.evaluation.harness import (Episode, EpisodeLog, WorldReferences, run_episodes, tracks_of,
+                                             with_references)
 
 
 def reversed_engine(function, tasks):
@@ -16,10 +17,34 @@ def reversed_engine(function, tasks):
         yield index, function(tasks[index])
 
 
+def same_row(a, b):
+    """Rows equal, NaN equal to NaN."""
+    return a.keys() == b.keys() and all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]) for k in a)
+
+
 def test_parallel_map_returns_the_outputs_in_input_order_whatever_order_they_finish_in():
     assert parallel_map(str, [3, 1, 2], reversed_engine) == ["3", "1", "2"]
-    assert parallel_map(abs, [-2, 5, -7], process_pool(2)) == [2, 5, 7]
-    assert process_pool(1) is in_this_process
+    assert engine_for(1) is in_this_process
+
+
+def test_an_episode_log_resumes_a_run_without_redoing_its_finished_episodes(tmp_path):
+    log = tmp_path / "episodes.jsonl"
+    episodes = [Episode("corridor_empty_0", "iapf", timeout_s=2.0), Episode("corridor_empty_0", "apf", timeout_s=2.0)]
+    first = run_episodes(episodes[:1], log=log)
+    with log.open("a") as torn:  # an interrupted run's half-written line
+        torn.write('{"episode": {"world": "corridor_empty_0", "planner": "ap')
+    ran = []
+
+    def counting_engine(function, tasks):
+        ran.extend(tasks)
+        yield from in_this_process(function, tasks)
+
+    resumed = run_episodes(episodes, counting_engine, log=log)
+    assert ran == episodes[1:]
+    assert same_row(resumed[0].row, first[0].row)
+    assert (resumed[0].track.poses == first[0].track.poses).all()
+    assert [o.episode for o in resumed] == episodes
+    assert set(EpisodeLog(log).finished()) == {EpisodeLog.key(e) for e in episodes}
 
 
 def test_an_episode_gives_one_row_and_its_track():

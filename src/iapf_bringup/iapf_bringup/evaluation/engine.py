@@ -1,27 +1,41 @@
 """Where the evaluation tools' work runs: an execution engine maps a picklable function over tasks and yields
 ``(index, output)`` pairs as the outputs finish, in any order; :func:`parallel_map` puts them back in input
-order behind one progress bar.
+order behind one progress bar, :func:`finished_outputs` hands them over as they come (to log them).
 
-:func:`in_this_process` and :func:`process_pool` (``jobs`` worker processes) are the engines here; another
-(a cluster scheduler) only has to be a function of the same signature, :data:`Engine`.
+The engines (:func:`engine_for`, the tools' ``--jobs`` and ``--scheduler``):
 
-Ctrl-C stops the whole batch at once: the pool's workers ignore SIGINT (the terminal sends it to the whole
-process group) and are terminated by the parent, which alone reports the interruption (one line, exit code
-130, :func:`iapf_common.cli.run_command`), instead of every worker printing a traceback.
+* :func:`in_this_process`: the tasks one after the other (``--jobs 1``, the default);
+* :func:`dask_engine` on Dask distributed: an embedded ``LocalCluster`` (:func:`local_cluster`) of ``--jobs N``
+  single-threaded worker processes, or the cluster of a scheduler started elsewhere with ``dask scheduler`` and ``dask worker
+  tcp://HOST:8786`` (``--scheduler tcp://HOST:8786``; its workers need this workspace installed). A task that
+  raises is retried (``retries``); a task whose worker died (killed, out of memory) is rescheduled on another
+  worker by the scheduler, up to Dask's ``distributed.scheduler.allowed-failures`` (3) times.
+
+Every engine gives the same outputs for the same tasks: an episode is a pure function of its
+:class:`~iapf_bringup.evaluation.harness.Episode` (seeded), whichever worker runs it.
+
+Ctrl-C stops the whole batch at once: an embedded cluster's processes never see it (:func:`local_cluster`);
+the parent's generator closes, which cancels what still runs and shuts the cluster down, and the parent alone
+reports the interruption (one line, exit code 130, :func:`iapf_common.cli.run_command`).
 """
 from __future__ import annotations
 
 import contextlib
-import functools
-import multiprocessing
+import logging
+import os
+import select
 import signal
+import subprocess
 import sys
-from typing import Any, Callable, Generator, Sequence
+from typing import Any, Callable, Generator, Iterator, Optional, Sequence
 
 Finished = Generator[tuple[int, Any], None, None]
 Engine = Callable[[Callable[[Any], Any], Sequence[Any]], Finished]
 """``engine(function, tasks)``: a generator of ``(index, function(tasks[index]))`` for every task as it
 finishes; closing it stops what still runs."""
+
+TASK_RETRIES = 2
+"""Retries of a task that raised (a worker that died does not count: the scheduler reschedules its tasks)."""
 
 
 def in_this_process(function: Callable[[Any], Any], tasks: Sequence[Any]) -> Finished:
@@ -30,37 +44,105 @@ def in_this_process(function: Callable[[Any], Any], tasks: Sequence[Any]) -> Fin
         yield index, function(task)
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _indexed(function: Callable[[Any], Any], item: tuple[int, Any]) -> tuple[int, Any]:
-    index, task = item
-    return index, function(task)
-
-
-def process_pool(jobs: int) -> Engine:
-    """An :data:`Engine` of ``jobs`` worker processes (1: :func:`in_this_process`)."""
-    if jobs <= 1:
-        return in_this_process
+def dask_engine(workers: int = 2, scheduler: Optional[str] = None, retries: int = TASK_RETRIES) -> Engine:
+    """An :data:`Engine` on Dask distributed: the cluster at ``scheduler`` (``tcp://host:port``) or, without
+    one, a :func:`local_cluster` of ``workers`` single-threaded worker processes for each batch."""
 
     def run(function: Callable[[Any], Any], tasks: Sequence[Any]) -> Finished:
-        with multiprocessing.Pool(jobs, initializer=_ignore_sigint) as pool:  # terminated on any exit
-            yield from pool.imap_unordered(functools.partial(_indexed, function), enumerate(tasks))
+        from distributed import Client, as_completed
+
+        with contextlib.ExitStack() as stack:
+            address = scheduler or stack.enter_context(local_cluster(workers))
+            client = stack.enter_context(Client(address))
+            futures = client.map(function, list(tasks), pure=False, retries=retries)
+            index = {future.key: position for position, future in enumerate(futures)}
+            try:
+                for future in as_completed(futures):
+                    yield index[future.key], future.result()
+            finally:
+                client.cancel(futures)
 
     return run
 
 
-def parallel_map(function: Callable[[Any], Any], tasks: Sequence[Any], engine: Engine = in_this_process,
-                 progress: bool = False, label: str = "") -> list:
-    """``[function(task) for task in tasks]`` on ``engine``, in input order, with a tqdm bar on stderr
-    (``progress`` False, or a non-tty: none)."""
+@contextlib.contextmanager
+def local_cluster(workers: int, start_timeout_s: float = 120.0) -> Iterator[str]:
+    """A Dask ``LocalCluster`` of ``workers`` worker processes, its scheduler address yielded, shut down on exit.
+
+    It runs in a process of its own session (:func:`serve_local_cluster`), so a terminal's Ctrl-C, which goes
+    to the foreground process group, reaches this process alone: no worker prints a traceback, and the batch
+    stops through this process closing the cluster. The cluster ends when this process closes its stdin, or
+    dies."""
+    server = subprocess.Popen([sys.executable, "-m", __name__, str(workers)], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        ready = select.select([server.stdout], [], [], start_timeout_s)[0]
+        address = server.stdout.readline().strip() if ready else ""
+        if not address.startswith("tcp://"):
+            raise RuntimeError(f"the local Dask cluster did not start within {start_timeout_s} s "
+                               f"(exit code {server.poll()})")
+        yield address
+    finally:
+        server.stdin.close()
+        try:
+            server.wait(timeout=30.0)
+        except subprocess.TimeoutExpired:
+            os.killpg(server.pid, signal.SIGKILL)
+            server.wait()
+
+
+def serve_local_cluster(workers: int) -> None:
+    """Run a LocalCluster of ``workers`` single-threaded worker processes, print its scheduler address, and
+    close it when stdin closes (the parent of :func:`local_cluster` is done or gone)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
+        print(cluster.scheduler_address, flush=True)
+        sys.stdin.read()
+
+
+def engine_for(jobs: int = 1, scheduler: Optional[str] = None) -> Engine:
+    """The engine of the tools' options: the cluster at ``scheduler``, else ``jobs`` local Dask workers (1: this
+    process)."""
+    if scheduler is not None:
+        return dask_engine(scheduler=scheduler)
+    return in_this_process if jobs <= 1 else dask_engine(jobs)
+
+
+def add_engine_arguments(parser) -> None:
+    """The ``--jobs`` and ``--scheduler`` options (argparse ``parser``); :func:`engine_for` reads them."""
+    parser.add_argument("--jobs", type=int, default=1, metavar="N",
+                        help="episodes at once: N > 1 starts an embedded Dask LocalCluster of N worker "
+                             "processes (default 1: in this process)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run on the Dask cluster of this scheduler (tcp://HOST:8786, started with `dask "
+                             "scheduler` and `dask worker`) instead of on this machine")
+
+
+def finished_outputs(function: Callable[[Any], Any], tasks: Sequence[Any], engine: Engine = in_this_process,
+                     progress: bool = False, label: str = "", done: int = 0) -> Iterator[tuple[int, Any]]:
+    """``(index, function(tasks[index]))`` as each finishes on ``engine``, behind a tqdm bar on stderr over
+    ``done`` + ``len(tasks)`` (``done``: finished earlier, e.g. in an interrupted run; ``progress`` False, or a
+    non-tty: no bar)."""
     from tqdm import tqdm
 
-    outputs: list = [None] * len(tasks)
-    with tqdm(total=len(tasks), desc=label, unit="ep", disable=None if progress else True, file=sys.stderr) as bar:
+    with tqdm(total=done + len(tasks), initial=done, desc=label, unit="ep", disable=None if progress else True,
+              file=sys.stderr) as bar:
         with contextlib.closing(engine(function, tasks)) as finished:
             for index, output in finished:
-                outputs[index] = output
                 bar.update()
+                yield index, output
+
+
+def parallel_map(function: Callable[[Any], Any], tasks: Sequence[Any], engine: Engine = in_this_process,
+                 progress: bool = False, label: str = "") -> list:
+    """``[function(task) for task in tasks]`` on ``engine``, in input order, with a progress bar."""
+    outputs: list = [None] * len(tasks)
+    for index, output in finished_outputs(function, tasks, engine, progress, label):
+        outputs[index] = output
     return outputs
+
+
+if __name__ == "__main__":
+    serve_local_cluster(int(sys.argv[1]))

@@ -11,8 +11,8 @@ and CSV (:mod:`iapf_bringup.evaluation.report`) and one trajectory plot per scen
 (:mod:`iapf_bringup.evaluation.plots`) into the output dir; ``--docs`` regenerates ``docs/results.md`` with a few of the
 plots copied to ``docs/img/`` (:mod:`iapf_bringup.evaluation.pages`).
 
-Usage: ``evaluate [--scenarios NAME ...] [--random N] [--algorithms apf iapf iapf_guided iapf_guided_map dwa] [--jobs 2]
-[--out results] [--set NAME=VALUE] [--docs]``.
+Usage: ``evaluate [--scenarios NAME ...] [--random N] [--algorithms apf iapf iapf_guided iapf_guided_map dwa] [--jobs 2 | --scheduler tcp://HOST:8786]
+[--results FILE] [--out results] [--set NAME=VALUE] [--params-file FILE] [--docs]``.
 """
 from __future__ import annotations
 
@@ -22,11 +22,12 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from iapf_common.cli import UsageError, name_value, run_command, writable_dir
+from iapf_common.parameters import load_ros_params_file
 from iapf_common.paths import config_file
 from iapf_common.suggest import did_you_mean
 from sim_world.scenario import Scenario, ScenarioError, scenario_names
 
-from iapf_bringup.evaluation.engine import Engine, in_this_process, process_pool
+from iapf_bringup.evaluation.engine import Engine, add_engine_arguments, engine_for, in_this_process
 from iapf_bringup.evaluation.harness import Episode, Track, run_episodes, tracks_of
 from iapf_bringup.headless import LOCAL_PLANNERS, load_config
 from iapf_bringup.evaluation.pages import write_results, write_results_docs
@@ -51,16 +52,17 @@ def load_named(name: str) -> Scenario:
 
 
 def run_all(names: Sequence[str], engine: Engine = in_this_process, progress: bool = True,
-            planner_overrides: Optional[dict[str, Any]] = None, algorithms: Sequence[str] = PAPER_ALGORITHMS
-            ) -> tuple[list[dict[str, Any]], dict[tuple[str, str], Track]]:
+            planner_overrides: Optional[dict[str, Any]] = None, algorithms: Sequence[str] = PAPER_ALGORITHMS,
+            log: Optional[Path] = None) -> tuple[list[dict[str, Any]], dict[tuple[str, str], Track]]:
     """Rows and tracks (by (world, planner)) of every (scenario, algorithm) pair, rows in input order, on
     ``engine``; ``planner_overrides`` go over the config file and the scenario's overrides; ``algorithms`` from
-    :data:`~iapf_bringup.headless.LOCAL_PLANNERS` (ValueError for another)."""
+    :data:`~iapf_bringup.headless.LOCAL_PLANNERS` (ValueError for another); ``log``: the episode log to resume
+    from and add to (:class:`~iapf_bringup.evaluation.harness.EpisodeLog`)."""
     unknown = [a for a in algorithms if a not in LOCAL_PLANNERS]
     if unknown:
         raise ValueError(f"algorithms must be among {LOCAL_PLANNERS}, got {unknown}")
     episodes = [Episode(name, algorithm, dict(planner_overrides or {})) for name in names for algorithm in algorithms]
-    outputs = run_episodes(episodes, engine, progress, "episodes")
+    outputs = run_episodes(episodes, engine, progress, "episodes", log)
     return [output.row for output in outputs], tracks_of(outputs)
 
 
@@ -76,25 +78,33 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     add_split_arguments(parser)
     parser.add_argument("--algorithms", nargs="+", default=list(LOCAL_PLANNERS), choices=LOCAL_PLANNERS,
                         help="local planners to compare side by side (default: all)")
-    parser.add_argument("--jobs", type=int, default=1, choices=(1, 2), help="worker processes")
+    add_engine_arguments(parser)
+    parser.add_argument("--results", type=Path, metavar="FILE",
+                        help="episode log (JSON lines): episodes it holds are not run again, each finished one is "
+                             "added, so an interrupted run resumes where it stopped")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     parser.add_argument("--docs", action="store_true", help="also regenerate docs/results.md and docs/img/")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=name_value,
                         help="planner parameter override (YAML value), e.g. --set distance_factor=power")
+    parser.add_argument("--params-file", type=Path, metavar="FILE",
+                        help="planner parameters of a ROS parameter file (node iapf_planner, e.g. tune's "
+                             "tuned.yaml) over the config file; --set wins over it")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    overrides = {**(load_ros_params_file(args.params_file, "iapf_planner") if args.params_file else {}),
+                 **dict(args.set)}
     families = family_sets(args.families, args.split, args.limit)
     names = list(args.scenarios) + [name for members in families.values() for name in members]
     for name in names:  # every input checked before the first episode: one line, exit code 2
-        load_config(load_named(name), dict(args.set))
+        load_config(load_named(name), overrides)
     writable_dir(args.out, "--out")
     dropped = None
     random_names: list[str] = []
     if args.random > 0:
         seeds, dropped = solvable_random_seeds(args.random)
         random_names = [f"random_{seed}" for seed in seeds]
-    rows, tracks = run_all(names + random_names, process_pool(args.jobs), not args.no_progress, dict(args.set),
-                           args.algorithms)
+    rows, tracks = run_all(names + random_names, engine_for(args.jobs, args.scheduler), not args.no_progress,
+                           overrides, args.algorithms, args.results)
     groups = {}
     for label, members in ((SET_LABELS["paper"], PAPER_SCENARIOS), (SET_LABELS["arena"], ARENA_SCENARIOS),
                            (f"random worlds ({len(random_names)} solvable)", random_names),

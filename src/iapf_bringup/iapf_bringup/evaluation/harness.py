@@ -6,7 +6,8 @@ An episode names a world (:func:`iapf_bringup.evaluation.worlds.load_world`), a 
 headless closed loop (:func:`iapf_bringup.headless.run_headless`: lidar, UWB and wheel odometry in the loop, the
 planner node's pipeline as controller; the guided planners get the guidance grid over the world's bounds,
 :func:`~iapf_bringup.headless.grid_overrides`). :func:`run_episodes` runs many on an execution engine
-(:mod:`iapf_bringup.evaluation.engine`: in this process, a process pool, or whatever else has its signature).
+(:mod:`iapf_bringup.evaluation.engine`: in this process or on a Dask cluster), optionally logging each finished
+episode to an :class:`EpisodeLog` so that an interrupted run resumes without redoing finished episodes.
 
 Row metrics (:func:`summarize`; :func:`sim_world.metrics.episode_metrics` plus ours):
 
@@ -41,9 +42,12 @@ node's range that assumes unseen space free and replans, as the guidance does wi
 """
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
@@ -56,7 +60,7 @@ from sim_world.runner import EpisodeResult
 from sim_world.scenario import Scenario
 from sim_world.world import World
 
-from iapf_bringup.evaluation.engine import Engine, in_this_process, parallel_map
+from iapf_bringup.evaluation.engine import Engine, finished_outputs, in_this_process, parallel_map
 from iapf_bringup.headless import (GUIDED_PLANNERS, LOCAL_PLANNERS, HeadlessRun, grid_overrides, load_config,
                                    run_headless)
 from iapf_bringup.evaluation.worlds import load_world
@@ -146,10 +150,60 @@ def run_episode(episode: Episode) -> EpisodeOutput:
     return EpisodeOutput(episode, row, Track(run.result.poses, run.result.goal_positions, run.result.times_s))
 
 
+class EpisodeLog:
+    """Finished episodes as JSON lines, one per episode appended (and flushed) as it finishes, so that an
+    interrupted run resumes where it stopped: :meth:`finished` reads back what earlier runs wrote, keyed by
+    the episode (a line torn by the interruption is skipped and its episode runs again)."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+
+    @staticmethod
+    def key(episode: Episode) -> str:
+        return json.dumps(dataclasses.asdict(episode), sort_keys=True)
+
+    def finished(self) -> dict[str, EpisodeOutput]:
+        outputs = {}
+        if not self.path.exists():
+            return outputs
+        for line in self.path.read_text().splitlines():
+            try:
+                record = json.loads(line)
+                episode = Episode(**record["episode"])
+                track = Track(*(np.array(record["track"][name], dtype=float) for name in ("poses", "goals_xy", "times_s")))
+            except (json.JSONDecodeError, KeyError, TypeError):
+                continue
+            outputs[self.key(episode)] = EpisodeOutput(episode, record["row"], track)
+        return outputs
+
+    def append(self, output: EpisodeOutput) -> None:
+        track = {name: getattr(output.track, name).tolist() for name in ("poses", "goals_xy", "times_s")}
+        record = {"episode": dataclasses.asdict(output.episode), "row": output.row, "track": track}
+        with self.path.open("ab+") as log:
+            torn = log.tell() > 0 and log.seek(-1, 2) >= 0 and log.read(1) != b"\n"
+            log.write(("\n" if torn else "").encode() + json.dumps(record, default=_plain).encode() + b"\n")
+            log.flush()
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars as Python numbers (JSON)."""
+    return value.item()
+
+
 def run_episodes(episodes: Sequence[Episode], engine: Engine = in_this_process, progress: bool = False,
-                 label: str = "episodes") -> list[EpisodeOutput]:
-    """Every episode on ``engine``, in input order, with a progress bar labelled ``label``."""
-    return parallel_map(run_episode, episodes, engine, progress, label)
+                 label: str = "episodes", log: Optional[Path] = None) -> list[EpisodeOutput]:
+    """Every episode on ``engine``, in input order, with a progress bar labelled ``label``; with ``log``, the
+    episodes an :class:`EpisodeLog` there already holds are not run again, and each finished one is added."""
+    store = EpisodeLog(log) if log is not None else None
+    done = store.finished() if store is not None else {}
+    outputs = [done.get(EpisodeLog.key(episode)) for episode in episodes]
+    pending = [index for index, output in enumerate(outputs) if output is None]
+    for index, output in finished_outputs(run_episode, [episodes[i] for i in pending], engine, progress, label,
+                                          done=len(episodes) - len(pending)):
+        outputs[pending[index]] = output
+        if store is not None:
+            store.append(output)
+    return outputs
 
 
 def tracks_of(outputs: Sequence[EpisodeOutput]) -> dict[tuple[str, str], Track]:
@@ -232,9 +286,9 @@ class SuiteResult:
 
 
 def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = LOCAL_PLANNERS, engine: Engine = in_this_process,
-              progress: bool = True, timeout_s: Optional[float] = None) -> SuiteResult:
+              progress: bool = True, timeout_s: Optional[float] = None, log: Optional[Path] = None) -> SuiteResult:
     """Every solvable world of ``sets`` with every planner, each within :func:`time_budget_s` (``timeout_s``
-    overrides it), on ``engine``."""
+    overrides it), on ``engine`` (``log``: the :class:`EpisodeLog` to resume from and add to)."""
     started = time.perf_counter()
     worlds = [(set_name, name) for set_name, names in sets.items() for name in names]
     references = parallel_map(world_references, [name for _, name in worlds], engine, progress, "references")
@@ -246,7 +300,7 @@ def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = LOCAL_PLANNE
         budget_s = timeout_s if timeout_s is not None else time_budget_s(load_world(name), world.shortest_m)
         episodes += [Episode(name, planner, timeout_s=budget_s) for planner in planners]
         contexts += [(set_name, world)] * len(planners)
-    outputs = run_episodes(episodes, engine, progress, "suite")
+    outputs = run_episodes(episodes, engine, progress, "suite", log)
     rows = [{"set": set_name, **with_references(output.row, world)}
             for output, (set_name, world) in zip(outputs, contexts)]
     return SuiteResult(rows, unsolvable, tracks_of(outputs), time.perf_counter() - started)

@@ -24,7 +24,7 @@ the headless real-time factor), the IK of both legs per control step, and one in
 graph (its real-time factor), all in the same run. Tables: :mod:`iapf_bringup.evaluation.report`; pages:
 :mod:`iapf_bringup.evaluation.pages`.
 
-Usage: ``benchmark_suite [--quick] [--jobs 2] [--seeds N] [--planners ...] [--out results/suite] [--docs-dir
+Usage: ``benchmark_suite [--quick] [--jobs 2 | --scheduler tcp://HOST:8786] [--results FILE] [--seeds N] [--planners ...] [--out results/suite] [--docs-dir
 docs]``; writes ``<docs-dir>/benchmarks.md`` and ``<docs-dir>/img/suite_*.png``. The benchmark families
 (:data:`iapf_bringup.evaluation.worlds.FAMILIES`: dense clutter, with moving cylinders, crossing traffic):
 ``benchmark_suite --families dense crossing_slow [--split training|held_out] [--limit N] [--planners ...]``
@@ -41,7 +41,7 @@ from typing import Optional, Sequence
 from iapf_common.cli import run_command, writable_dir
 from iapf_common.paths import config_file
 
-from iapf_bringup.evaluation.engine import process_pool
+from iapf_bringup.evaluation.engine import add_engine_arguments, engine_for
 from iapf_bringup.evaluation.harness import run_suite
 from iapf_bringup.headless import LOCAL_PLANNERS
 from iapf_bringup.evaluation.pages import write_family_page, write_suite_page
@@ -69,7 +69,8 @@ def suite_sets(seeds: int, quick: bool = False) -> dict[str, list[str]]:
 
 def _run_families(args, command: str) -> int:
     sets = family_sets(args.families, args.split, args.limit)
-    result = run_suite(sets, args.planners, process_pool(args.jobs), not args.no_progress)
+    result = run_suite(sets, args.planners, engine_for(args.jobs, args.scheduler), not args.no_progress,
+                       log=args.results)
     page = write_family_page(result, sets, args.split, args.docs_dir, command)
     print(family_table(result.rows, sets))
     print(f"wrote {page} ({result.wall_s / 60.0:.1f} min)")
@@ -80,7 +81,10 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     parser = argparse.ArgumentParser(prog="benchmark_suite", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="one world per set (a smoke run)")
     parser.add_argument("--seeds", type=int, default=10, help="worlds per random set (default 10)")
-    parser.add_argument("--jobs", type=int, default=1, choices=(1, 2), help="worker processes")
+    add_engine_arguments(parser)
+    parser.add_argument("--results", type=Path, metavar="FILE",
+                        help="episode log (JSON lines) to resume from and add to: an interrupted run started "
+                             "again redoes no finished episode")
     parser.add_argument("--out", type=Path, default=Path("results/suite"), help="output directory (plots)")
     parser.add_argument("--docs-dir", type=Path, default=config_file("iapf_planner.yaml", "iapf_planner").parents[1] / "docs",
                         help="where benchmarks.md and img/suite_*.png go (default: the repository's docs/)")
@@ -101,7 +105,8 @@ def _main(argv: Optional[Sequence[str]]) -> int:
         return _run_families(args, command.strip())
     began = time.perf_counter()
     sets = suite_sets(args.seeds, args.quick)
-    result = run_suite(sets, args.planners, process_pool(args.jobs), not args.no_progress)
+    result = run_suite(sets, args.planners, engine_for(args.jobs, args.scheduler), not args.no_progress,
+                       log=args.results)
     figures = measure_speed(args.quick)
     result.wall_s = time.perf_counter() - began
     page = write_suite_page(result, sets, figures, args.docs_dir, args.out, command.strip())
