@@ -34,8 +34,8 @@ def area() -> Geometry:
 
 
 def main(duration_s: float = 60.0) -> None:
-    params = default_params(grid_origin_x_m=0.0, grid_origin_y_m=0.0, grid_width_m=25.0,
-                            grid_height_m=25.0).guidance
+    params = default_params(**{"guidance.grid_origin_x_m": 0.0, "guidance.grid_origin_y_m": 0.0,
+                               "guidance.grid_width_m": 25.0, "guidance.grid_height_m": 25.0}).guidance
     guidance = GlobalGuidance(params, robot_radius_m=0.5, safety_m=1.0)
     geometry, goal = area(), np.array([12.0, 12.0])
     angles = np.linspace(-math.pi, math.pi, BEAMS, endpoint=False)
@@ -62,8 +62,8 @@ def main(duration_s: float = 60.0) -> None:
     layers = guidance.grid.layers()
     began = time.perf_counter()
     for _ in range(10):
-        plan_path(layers, np.array([2.0, 2.0]), np.array([23.0, 23.0]), params.guidance_unknown_penalty,
-                  params.guidance_snap_distance_m, guidance._graph)
+        plan_path(layers, np.array([2.0, 2.0]), np.array([23.0, 23.0]), params.unknown_penalty,
+                  params.snap_distance_m, guidance._graph)
     corner_plan_s = (time.perf_counter() - began) / 10
     mean_s = float(np.mean(per_step_s))
     print(f"guidance on a 25 m x 25 m grid at 0.1 m ({guidance.grid.geometry.width_cells} x "

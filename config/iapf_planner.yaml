@@ -253,55 +253,56 @@ iapf_planner:
     # backoff_distance_m: 0.3
     # Recovery: backward speed. [min 0.01, max 1]
     backoff_speed_mps: 0.1
-    # Global guidance (Section 7's IAPF + A* hybrid): attract the IAPF to a carrot on a global path over an
-    # occupancy grid of the scans when the goal is out of clear sight. Off = the paper's IAPF alone.
-    guidance_enabled: false
-    # Seed the guidance grid with the site map on /map (nav_msgs/OccupancyGrid, as Nav2's static layer) when one
-    # arrives; the scans keep updating it. Off = the grid is built from the scans alone, unknown space optimistic.
-    guidance_use_map: false
-    # Occupancy grid: x of its lower-left corner in map. [min -10000, max 10000]
-    grid_origin_x_m: -5.0
-    # Occupancy grid: y of its lower-left corner in map. [min -10000, max 10000]
-    grid_origin_y_m: -5.0
-    # Occupancy grid: extent along x. [min 1, max 500]
-    grid_width_m: 30.0
-    # Occupancy grid: extent along y. [min 1, max 500]
-    grid_height_m: 35.0
-    # Occupancy grid: cell size. [min 0.02, max 1] Derived: 0.1 x S_m.
-    # Profile 'paper': 0.1.
-    # grid_resolution_m: 0.1
-    # Log-odds added to the cell of a lidar return. [min 0.01, max 10]
-    grid_log_odds_hit: 0.85
-    # Log-odds added to each cell a beam crosses before its return. [min -10, max -0.01]
-    grid_log_odds_miss: -0.4
-    # Lower clamp of the log-odds (bounds how long a freed cell takes to read occupied again). [min -20, max -0.01]
-    grid_log_odds_min: -2.0
-    # Upper clamp of the log-odds (bounds how long a moving obstacle's trace takes to clear). [min 0.01, max 20]
-    grid_log_odds_max: 3.5
-    # A cell is occupied above this log-odds. [min 0.01, max 20]
-    grid_occupied_log_odds: 0.6
-    # Extra cost factor of a cell at the robot radius from an obstacle, falling linearly to 0 at robot radius + S_m.
-    # [min 0, max 100]
-    guidance_clearance_penalty: 10.0
-    # Extra cost factor of an unknown cell (unknown space is traversable, a little dearer than known free space).
-    # [min 0, max 100]
-    guidance_unknown_penalty: 0.2
-    # Carrot distance along the global path ahead of the robot's nearest path point. [min 0.05, max 20] Derived: 2 x
-    # S_m.
-    # Profile 'paper': 2.0.
-    # guidance_lookahead_m: 2.0
-    # Replan at least this often. [min 0.1, max 60]
-    guidance_replan_period_s: 2.0
-    # No event-triggered replan (path blocked, goal moved, robot off the path) sooner than this after the previous
-    # one. [min 0, max 60]
-    guidance_min_replan_interval_s: 0.5
-    # Replan when the goal moved this far from the planned one. [min 0.01, max 100] Derived: 0.5 x S_m.
-    # Profile 'paper': 0.5.
-    # guidance_goal_shift_m: 0.5
-    # Replan when the robot is this far from the path. [min 0.05, max 100] Derived: 1.5 x S_m.
-    # Profile 'paper': 1.5.
-    # guidance_path_deviation_m: 1.5
-    # A start or goal in a lethal cell is moved to the nearest free cell within this distance. [min 0, max 10]
-    # Derived: 0.6 x S_m.
-    # Profile 'paper': 0.6.
-    # guidance_snap_distance_m: 0.6
+    guidance:
+      # Global guidance (Section 7's IAPF + A* hybrid): attract the IAPF to a carrot on a global path over an
+      # occupancy grid of the scans when the goal is out of clear sight. Off = the paper's IAPF alone.
+      enabled: false
+      # Seed the guidance grid with the site map on /map (nav_msgs/OccupancyGrid, as Nav2's static layer) when one
+      # arrives; the scans keep updating it. Off = the grid is built from the scans alone, unknown space optimistic.
+      use_map: false
+      # Occupancy grid: x of its lower-left corner in map. [min -10000, max 10000]
+      grid_origin_x_m: -5.0
+      # Occupancy grid: y of its lower-left corner in map. [min -10000, max 10000]
+      grid_origin_y_m: -5.0
+      # Occupancy grid: extent along x. [min 1, max 500]
+      grid_width_m: 30.0
+      # Occupancy grid: extent along y. [min 1, max 500]
+      grid_height_m: 35.0
+      # Occupancy grid: cell size. [min 0.02, max 1] Derived: 0.1 x S_m.
+      # Profile 'paper': 0.1.
+      # grid_resolution_m: 0.1
+      # Log-odds added to the cell of a lidar return. [min 0.01, max 10]
+      grid_log_odds_hit: 0.85
+      # Log-odds added to each cell a beam crosses before its return. [min -10, max -0.01]
+      grid_log_odds_miss: -0.4
+      # Lower clamp of the log-odds (bounds how long a freed cell takes to read occupied again). [min -20, max -0.01]
+      grid_log_odds_min: -2.0
+      # Upper clamp of the log-odds (bounds how long a moving obstacle's trace takes to clear). [min 0.01, max 20]
+      grid_log_odds_max: 3.5
+      # A cell is occupied above this log-odds. [min 0.01, max 20]
+      grid_occupied_log_odds: 0.6
+      # Extra cost factor of a cell at the robot radius from an obstacle, falling linearly to 0 at robot radius + S_m.
+      # [min 0, max 100]
+      clearance_penalty: 10.0
+      # Extra cost factor of an unknown cell (unknown space is traversable, a little dearer than known free space).
+      # [min 0, max 100]
+      unknown_penalty: 0.2
+      # Carrot distance along the global path ahead of the robot's nearest path point. [min 0.05, max 20] Derived: 2 x
+      # S_m.
+      # Profile 'paper': 2.0.
+      # lookahead_m: 2.0
+      # Replan at least this often. [min 0.1, max 60]
+      replan_period_s: 2.0
+      # No event-triggered replan (path blocked, goal moved, robot off the path) sooner than this after the previous
+      # one. [min 0, max 60]
+      min_replan_interval_s: 0.5
+      # Replan when the goal moved this far from the planned one. [min 0.01, max 100] Derived: 0.5 x S_m.
+      # Profile 'paper': 0.5.
+      # goal_shift_m: 0.5
+      # Replan when the robot is this far from the path. [min 0.05, max 100] Derived: 1.5 x S_m.
+      # Profile 'paper': 1.5.
+      # path_deviation_m: 1.5
+      # A start or goal in a lethal cell is moved to the nearest free cell within this distance. [min 0, max 10]
+      # Derived: 0.6 x S_m.
+      # Profile 'paper': 0.6.
+      # snap_distance_m: 0.6

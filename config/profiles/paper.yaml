@@ -39,8 +39,9 @@ iapf_planner:
     required_movement_radius_m: 0.5
     required_approach_m: 0.5
     backoff_distance_m: 0.3
-    grid_resolution_m: 0.1
-    guidance_lookahead_m: 2.0
-    guidance_goal_shift_m: 0.5
-    guidance_path_deviation_m: 1.5
-    guidance_snap_distance_m: 0.6
+    guidance:
+      grid_resolution_m: 0.1
+      lookahead_m: 2.0
+      goal_shift_m: 0.5
+      path_deviation_m: 1.5
+      snap_distance_m: 0.6

@@ -45,7 +45,7 @@ def test_guidance_seeded_from_the_map_topic_goes_round_the_trap_through_the_grap
 
     scenario = load_world("arena_variant_01")
     shortest_m, _ = optimal_time_s(scenario)
-    overrides = {**grid_overrides(scenario), "guidance_enabled": True, "guidance_use_map": True}
+    overrides = {**grid_overrides(scenario), "guidance.enabled": True, "guidance.use_map": True}
     run = run_in_process("arena_variant_01", algorithm="iapf", drive="cmd_vel", planner_overrides=overrides,
                          wall_timeout_s=240)
     assert_reached_without_collision(run)

@@ -1,6 +1,6 @@
-"""iapf_planner in-process with guidance_enabled: scans of a wall between robot and goal build /iapf/grid,
+"""iapf_planner in-process with guidance.enabled: scans of a wall between robot and goal build /iapf/grid,
 /iapf/global_path goes round the wall and /iapf/status reports guidance = path (GUIDANCE.md); with
-guidance_use_map a /map message alone (no wall in the scans) does the same, and a malformed /map is reported
+guidance.use_map a /map message alone (no wall in the scans) does the same, and a malformed /map is reported
 and changes nothing."""
 import math
 import time
@@ -36,8 +36,8 @@ class WallInFront:
     lidar's view of that wall; records the planner's grid, global path, status and attraction target."""
 
     def __init__(self, ros_context, executor, use_map: bool = False):
-        overrides = [Parameter("use_sim_time", value=True), Parameter("guidance_enabled", value=True),
-                     Parameter("guidance_use_map", value=use_map)]
+        overrides = [Parameter("use_sim_time", value=True), Parameter("guidance.enabled", value=True),
+                     Parameter("guidance.use_map", value=use_map)]
         self.planner = start(PlannerNode(context=ros_context, parameter_overrides=overrides))
         self.probe = Node("guidance_probe", context=ros_context)
         self.executor = executor

@@ -137,7 +137,7 @@ def test_fresh_sensors_drive_the_robot_toward_the_goal(ros_context, executor):
 
 
 @pytest.mark.parametrize("overrides, optional_topics", [
-    ({}, set()), ({"guidance_enabled": True, "guidance_use_map": True}, {"/map"})])
+    ({}, set()), ({"guidance.enabled": True, "guidance.use_map": True}, {"/map"})])
 def test_the_planner_never_listens_to_ground_truth_or_any_sim_topic(ros_context, executor, overrides,
                                                                    optional_topics):
     world = World(ros_context, executor, **overrides)
@@ -409,7 +409,7 @@ def test_a_live_change_is_applied_in_place_keeping_pose_and_tracking(ros_context
 
 def test_a_parameter_that_cannot_change_live_is_refused_with_the_reason(ros_context, executor):
     world = World(ros_context, executor)
-    for name, value in (("algorithm", "apf"), ("grid_resolution_m", 0.2), ("control_period_s", 0.2)):
+    for name, value in (("algorithm", "apf"), ("guidance.grid_resolution_m", 0.2), ("control_period_s", 0.2)):
         refused = world.planner.set_parameters([Parameter(name, value=value)])[0]
         assert not refused.successful and "read-only" in refused.reason and name in refused.reason
         assert FIXED_AT_START_UP == world.planner.describe_parameter(name).additional_constraints

@@ -10,7 +10,7 @@ of ``docs/architecture.md`` so that numbers transfer to the ROS stack:
 * ``uwb_sim`` ranges Tag0 (robot) and Tag1 (pedestrian) at ``rate_hz`` (10 Hz) and multilaterates;
 * the planner is :class:`iapf_planner.pipeline.NavigationPipeline`, the class ``planner_node`` runs, stepped
   at every sim step (``control_period_s`` = ``dt_s`` = 0.1 s). Its local planner is APF, IAPF, IAPF with the
-  global guidance of Section 7 (``iapf_guided``: ``guidance_enabled``, see ``src/iapf_planner/GUIDANCE.md``)
+  global guidance of Section 7 (``iapf_guided``: ``guidance.enabled``, see ``src/iapf_planner/GUIDANCE.md``)
   or the dynamic window approach (:func:`make_pipeline`, :data:`LOCAL_PLANNERS`); all get the same fused
   pose and scan points from the pipeline.
 
@@ -57,8 +57,8 @@ LOCAL_PLANNERS = ("apf", "iapf", "iapf_guided", "iapf_guided_map", "dwa")
 on a grid of the scans alone or seeded with the site map (the planner values of :data:`PLANNER_VALUES`) or
 DWA."""
 PLANNER_VALUES = {"apf": {"algorithm": "apf"}, "iapf": {"algorithm": "iapf"},
-                  "iapf_guided": {"algorithm": "iapf", "guidance_enabled": True},
-                  "iapf_guided_map": {"algorithm": "iapf", "guidance_enabled": True, "guidance_use_map": True}}
+                  "iapf_guided": {"algorithm": "iapf", "guidance.enabled": True},
+                  "iapf_guided_map": {"algorithm": "iapf", "guidance.enabled": True, "guidance.use_map": True}}
 """Planner parameter values each pipeline-planner choice sets over the config file and the scenario."""
 PLANNER_LABELS = {"apf": "APF", "iapf": "IAPF", "iapf_guided": "IAPF+guidance", "iapf_guided_map": "IAPF+guidance+map",
                   "dwa": "DWA"}
@@ -333,12 +333,13 @@ def make_pipeline(planner_values: Mapping[str, Any], local_planner: str = "pipel
 
 
 def grid_overrides(scenario: Scenario) -> dict[str, float]:
-    """Guidance grid over the world's bounds (the site's map, as an operator sets ``grid_*`` for the hall; its
+    """Guidance grid over the world's bounds (the site's map, as an operator sets ``guidance.grid_*`` for the hall; its
     edge is a wall to the global path, so guided runs are not led out of bounds, and no world runs off the
     default 30 m x 35 m grid). The evaluation and the suite give these to the guided planners."""
     bounds = scenario.world.bounds
-    return {"grid_origin_x_m": bounds.x_min_m, "grid_origin_y_m": bounds.y_min_m,
-            "grid_width_m": bounds.x_max_m - bounds.x_min_m, "grid_height_m": bounds.y_max_m - bounds.y_min_m}
+    return {"guidance.grid_origin_x_m": bounds.x_min_m, "guidance.grid_origin_y_m": bounds.y_min_m,
+            "guidance.grid_width_m": bounds.x_max_m - bounds.x_min_m,
+            "guidance.grid_height_m": bounds.y_max_m - bounds.y_min_m}
 
 
 def world_site_map(world: World, resolution_m: float) -> SiteMap:
@@ -353,8 +354,8 @@ def run_headless(scenario: Scenario, algorithm: Optional[str] = None,
                  timeout_s: Optional[float] = None, stop_on_collision: bool = True,
                  dwa_overrides: Optional[Mapping[str, Any]] = None, robot: Optional[str] = None) -> HeadlessRun:
     """One closed-loop episode of ``scenario`` with ``algorithm`` (one of :data:`LOCAL_PLANNERS`; default:
-    the config's choice; ``iapf_guided`` = IAPF with ``guidance_enabled``, ``iapf_guided_map`` also with
-    ``guidance_use_map``: the grid starts from :func:`world_site_map`, as the node's from ``/map``). ``dwa_overrides`` set DWA
+    the config's choice; ``iapf_guided`` = IAPF with ``guidance.enabled``, ``iapf_guided_map`` also with
+    ``guidance.use_map``: the grid starts from :func:`world_site_map`, as the node's from ``/map``). ``dwa_overrides`` set DWA
     parameters (``algorithm="dwa"`` only). ``robot`` names the robot description (default the scenario's); the
     simulated robot and the planner both take it.
 
@@ -371,7 +372,7 @@ def run_headless(scenario: Scenario, algorithm: Optional[str] = None,
                          f"scenario dt_s ({scenario.dt_s}): the planner steps once per sim step")
     local_planner = "dwa" if algorithm == "dwa" else "pipeline"
     controller = PipelineController(make_pipeline(config.planner, local_planner, dwa_overrides))
-    if config.planner["guidance_enabled"] and config.planner["guidance_use_map"]:
+    if config.planner["guidance.enabled"] and config.planner["guidance.use_map"]:
         controller.pipeline.on_map(world_site_map(scenario.world, config.sim_world["map_resolution_m"]))
     result = run_episode(scenario, controller, HeadlessSensors(scenario, config), timeout_s=timeout_s,
                          stop_on_collision=stop_on_collision)

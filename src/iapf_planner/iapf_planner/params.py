@@ -36,14 +36,18 @@ def _gain(table_1_value: float, power: int) -> Derivation:
                       lambda values: table_1_value * (values["S_m"] / PAPER_SAFETY_M) ** power)
 
 
+GUIDANCE_PREFIX = "guidance."
+"""The namespace of the global guidance's parameters (as ``robot.`` is the robot description's)."""
+
+
 @dataclass(frozen=True)
 class GuidanceParams:
     """Global guidance (Section 7's IAPF + A* hybrid, GUIDANCE.md): the occupancy grid, the path, the carrot."""
 
-    guidance_enabled: bool = parameter(False, "Global guidance (Section 7's IAPF + A* hybrid): attract the IAPF "
+    enabled: bool = parameter(False, "Global guidance (Section 7's IAPF + A* hybrid): attract the IAPF "
                                        "to a carrot on a global path over an occupancy grid of the scans when the "
                                        "goal is out of clear sight. Off = the paper's IAPF alone.", live=False)
-    guidance_use_map: bool = parameter(False, "Seed the guidance grid with the site map on /map "
+    use_map: bool = parameter(False, "Seed the guidance grid with the site map on /map "
                                        "(nav_msgs/OccupancyGrid, as Nav2's static layer) when one arrives; the "
                                        "scans keep updating it. Off = the grid is built from the scans alone, "
                                        "unknown space optimistic.", live=False)
@@ -67,34 +71,34 @@ class GuidanceParams:
                                          "trace takes to clear).", min_value=0.01, max_value=20.0, live=False)
     grid_occupied_log_odds: float = parameter(0.6, "A cell is occupied above this log-odds.", min_value=0.01,
                                               max_value=20.0, live=False)
-    guidance_clearance_penalty: float = parameter(10.0, "Extra cost factor of a cell at the robot radius from "
+    clearance_penalty: float = parameter(10.0, "Extra cost factor of a cell at the robot radius from "
                                                   "an obstacle, falling linearly to 0 at robot radius + S_m.",
                                                   min_value=0.0, max_value=100.0, live=False)
-    guidance_unknown_penalty: float = parameter(0.2, "Extra cost factor of an unknown cell (unknown space is "
+    unknown_penalty: float = parameter(0.2, "Extra cost factor of an unknown cell (unknown space is "
                                                 "traversable, a little dearer than known free space).",
                                                 min_value=0.0, max_value=100.0)
-    guidance_lookahead_m: float = parameter(2.0, "Carrot distance along the global path ahead of the robot's "
+    lookahead_m: float = parameter(2.0, "Carrot distance along the global path ahead of the robot's "
                                             "nearest path point.", min_value=0.05, max_value=20.0, unit="m",
                                             derived=proportional("S_m", 2.0))
-    guidance_replan_period_s: float = parameter(2.0, "Replan at least this often.", min_value=0.1,
+    replan_period_s: float = parameter(2.0, "Replan at least this often.", min_value=0.1,
                                                 max_value=60.0, unit="s")
-    guidance_min_replan_interval_s: float = parameter(0.5, "No event-triggered replan (path blocked, goal moved, "
+    min_replan_interval_s: float = parameter(0.5, "No event-triggered replan (path blocked, goal moved, "
                                                       "robot off the path) sooner than this after the previous "
                                                       "one.", min_value=0.0, max_value=60.0, unit="s")
-    guidance_goal_shift_m: float = parameter(0.5, "Replan when the goal moved this far from the planned one.",
+    goal_shift_m: float = parameter(0.5, "Replan when the goal moved this far from the planned one.",
                                              min_value=0.01, max_value=100.0, unit="m",
                                              derived=proportional("S_m", 0.5))
-    guidance_path_deviation_m: float = parameter(1.5, "Replan when the robot is this far from the path.",
+    path_deviation_m: float = parameter(1.5, "Replan when the robot is this far from the path.",
                                                  min_value=0.05, max_value=100.0, unit="m",
                                                  derived=proportional("S_m", 1.5))
-    guidance_snap_distance_m: float = parameter(0.6, "A start or goal in a lethal cell is moved to the nearest "
+    snap_distance_m: float = parameter(0.6, "A start or goal in a lethal cell is moved to the nearest "
                                                 "free cell within this distance.", min_value=0.0,
                                                 max_value=10.0, unit="m", derived=proportional("S_m", 0.6))
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> "GuidanceParams":
-        """Pick the guidance names from validated planner values."""
-        return build(cls, values)
+        """Pick the ``guidance.*`` values from validated planner values."""
+        return build(cls, values, GUIDANCE_PREFIX)
 
 
 @dataclass(frozen=True)
@@ -330,8 +334,9 @@ class PlannerParams:
                                           unit="m", derived=proportional("S_m", 0.3))
     backoff_speed_mps: float = parameter(0.1, "Recovery: backward speed.", min_value=0.01, max_value=1.0,
                                          unit="m/s")
-    guidance: GuidanceParams = group(GuidanceParams, "")
-    """The global guidance rows (``guidance_enabled``, ``grid_*``, ``guidance_*``), see GUIDANCE.md."""
+    guidance: GuidanceParams = group(GuidanceParams, GUIDANCE_PREFIX)
+    """The global guidance rows, named ``guidance.<field>`` (``guidance.enabled``, ``guidance.grid_width_m``, ...), see
+    GUIDANCE.md."""
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> "PlannerParams":
@@ -345,7 +350,6 @@ class PlannerParams:
 
 
 PLANNER_PARAMETERS = parameter_specs(PlannerParams)
-GUIDANCE_PARAMETERS = parameter_specs(GuidanceParams)
 
 
 def _rule_progress_reachable(values: Mapping[str, Any]) -> Optional[str]:
@@ -359,24 +363,24 @@ def _rule_progress_reachable(values: Mapping[str, Any]) -> Optional[str]:
 
 def _rule_grid_size(values: Mapping[str, Any]) -> Optional[str]:
     """The occupancy grid must have at most 4e6 cells."""
-    cells = math.ceil(values["grid_width_m"] / values["grid_resolution_m"]) * math.ceil(
-        values["grid_height_m"] / values["grid_resolution_m"])
+    cells = math.ceil(values["guidance.grid_width_m"] / values["guidance.grid_resolution_m"]) * math.ceil(
+        values["guidance.grid_height_m"] / values["guidance.grid_resolution_m"])
     if cells > 4_000_000:
-        return f"the occupancy grid would have {cells} cells (limit 4e6): enlarge grid_resolution_m or shrink it"
+        return f"the occupancy grid would have {cells} cells (limit 4e6): enlarge guidance.grid_resolution_m or shrink it"
     return None
 
 
 def _rule_lookahead_spans_cells(values: Mapping[str, Any]) -> Optional[str]:
-    """``guidance_lookahead_m`` must be at least two grid cells."""
-    if values["guidance_lookahead_m"] < 2.0 * values["grid_resolution_m"]:
-        return (f"guidance_lookahead_m ({values['guidance_lookahead_m']}) must be at least two cells "
-                f"(2 x grid_resolution_m = {2.0 * values['grid_resolution_m']})")
+    """``guidance.lookahead_m`` must be at least two grid cells."""
+    if values["guidance.lookahead_m"] < 2.0 * values["guidance.grid_resolution_m"]:
+        return (f"guidance.lookahead_m ({values['guidance.lookahead_m']}) must be at least two cells "
+                f"(2 x guidance.grid_resolution_m = {2.0 * values['guidance.grid_resolution_m']})")
     return None
 
 
 GUIDANCE_RULES = [
-    less_than("grid_occupied_log_odds", "grid_log_odds_max", "no cell could ever read occupied"),
-    at_most("guidance_min_replan_interval_s", "guidance_replan_period_s"),
+    less_than("guidance.grid_occupied_log_odds", "guidance.grid_log_odds_max", "no cell could ever read occupied"),
+    at_most("guidance.min_replan_interval_s", "guidance.replan_period_s"),
     _rule_lookahead_spans_cells,
     _rule_grid_size,
 ]

@@ -172,7 +172,7 @@ class NavigationPipeline:
         self.rejections: dict[str, int] = {}
         self.last_rejection = ""
         self.clock_jumps = 0
-        self.guidance = (GlobalGuidance(p.guidance, p.robot_radius_m, p.S_m) if p.guidance.guidance_enabled
+        self.guidance = (GlobalGuidance(p.guidance, p.robot_radius_m, p.S_m) if p.guidance.enabled
                          else None)
         self._configure_limits()
         self._reset_history()
@@ -237,9 +237,9 @@ class NavigationPipeline:
             self.guidance.reset()
 
     def on_map(self, site_map: SiteMap) -> str | None:
-        """Seed the guidance grid with a site map (``guidance_use_map``); why it was not used, else None."""
-        if self.guidance is None or not self.params.guidance.guidance_use_map:
-            return "site map not used: guidance_enabled and guidance_use_map must both be true"
+        """Seed the guidance grid with a site map (``guidance.use_map``); why it was not used, else None."""
+        if self.guidance is None or not self.params.guidance.use_map:
+            return "site map not used: guidance.enabled and guidance.use_map must both be true"
         self.guidance.set_map(site_map)
         return None
 

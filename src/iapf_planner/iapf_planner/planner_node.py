@@ -13,8 +13,8 @@ otherwise on a timer and at once on each scan. Publishes ``/cmd_vel`` (geometry_
 faults (the messages), rejected inputs, clock jumps, guidance, ``input_stamps``: the stamp of the latest message
 of each input topic the step used, ``cmd``: the step's twist ``[v, omega]``; see the README's "Safety layer").
 With
-``guidance_enabled`` also ``/iapf/grid`` (nav_msgs/OccupancyGrid, transient local, ``grid_publish_period_s``)
-and ``/iapf/global_path`` (nav_msgs/Path, on every replan); with ``guidance_use_map`` it subscribes ``/map``
+``guidance.enabled`` also ``/iapf/grid`` (nav_msgs/OccupancyGrid, transient local, ``grid_publish_period_s``)
+and ``/iapf/global_path`` (nav_msgs/Path, on every replan); with ``guidance.use_map`` it subscribes ``/map``
 (nav_msgs/OccupancyGrid, transient local, frame ``map``) and seeds the grid with it; see GUIDANCE.md.
 A managed node (:mod:`iapf_common.lifecycle`): it steps and publishes only while active; deactivate publishes
 a zero Twist first.
@@ -76,7 +76,7 @@ class PlannerNode(ManagedNode):
                 ("odom", Odometry, "/odom", RELIABLE), ("goal", PoseStamped, "/goal_pose", RELIABLE))}
         self._input_topics = {kind: sub.topic_name for kind, sub in self._input_subscriptions.items()}
         self._site_map: SiteMap | None = None
-        if self.values["guidance_enabled"] and self.values["guidance_use_map"]:
+        if self.values["guidance.enabled"] and self.values["guidance.use_map"]:
             self.create_subscription(OccupancyGrid, "/map", self._on_map, LATCHED)
         self.grid_pub = self.create_publisher(OccupancyGrid, "/iapf/grid", LATCHED)
         self.path_pub = self.create_publisher(Path, "/iapf/global_path", LATCHED)

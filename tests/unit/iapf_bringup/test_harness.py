@@ -5,7 +5,7 @@ import pytest
 
 from iapf_common.cli import UsageError
 from iapf_bringup.evaluation import report
-from iapf_bringup.evaluation.engine import engine_for, in_this_process, parallel_map
+from iapf_bringup.evaluation.engine import in_this_process, open_engine, parallel_map
 from iapf_bringup.evaluation.evaluate import load_named
 from iapf_bringup.evaluation.harness import (Episode, EpisodeLog, WorldReferences, run_episodes, tracks_of,
                                              with_references)
@@ -24,7 +24,8 @@ def same_row(a, b):
 
 def test_parallel_map_returns_the_outputs_in_input_order_whatever_order_they_finish_in():
     assert parallel_map(str, [3, 1, 2], reversed_engine) == ["3", "1", "2"]
-    assert engine_for(1) is in_this_process
+    with open_engine(1) as engine:
+        assert engine is in_this_process
 
 
 def test_an_episode_log_resumes_a_run_without_redoing_its_finished_episodes(tmp_path):

@@ -130,8 +130,8 @@ def test_iapf_guided_is_the_iapf_with_guidance_and_its_cost_is_timed():
     sc = scenario("u_trap_5_3")
     plain = run_headless(sc, "iapf", timeout_s=8.0)
     guided = run_headless(sc, "iapf_guided", timeout_s=8.0)
-    assert plain.config.planner["guidance_enabled"] is False and plain.config.planner["algorithm"] == "iapf"
-    assert guided.config.planner["guidance_enabled"] is True and guided.config.planner["algorithm"] == "iapf"
+    assert plain.config.planner["guidance.enabled"] is False and plain.config.planner["algorithm"] == "iapf"
+    assert guided.config.planner["guidance.enabled"] is True and guided.config.planner["algorithm"] == "iapf"
     assert plain.guidance_modes == () and plain.replans == 0 and len(plain.guidance_times_s) == 0
     assert len(plain.guidance_cpu_times_s) == 0
     steps = len(guided.result.commands)

@@ -14,7 +14,7 @@ from iapf_common.parameters import ParameterError
 from iapf_planner.guidance.global_path import OUTSIDE_GRID, UNSOLVABLE, distance_to_polyline_m, plan_path
 from iapf_planner.guidance.global_guidance import DIRECT, PATH, GlobalGuidance, carrot, select_target
 from iapf_planner.guidance.occupancy_grid import GridGeometry, GridLayers, SiteMap
-from iapf_planner.params import GuidanceParams, default_params
+from iapf_planner.params import GUIDANCE_PREFIX, GuidanceParams, default_params
 from iapf_planner.potential.planner import Planner, PlannerInput
 from sim_world.geometry import Geometry, Wall
 
@@ -23,7 +23,8 @@ RES_M = 0.1
 
 
 def guidance_params(**overrides):
-    return default_params(**{"profile": "paper", **overrides}).guidance
+    """The guidance parameters of the paper profile with ``overrides`` (GuidanceParams field names)."""
+    return default_params(**{"profile": "paper", **{GUIDANCE_PREFIX + k: v for k, v in overrides.items()}}).guidance
 
 
 def layers_with_wall():
@@ -36,15 +37,15 @@ def layers_with_wall():
 
 def test_defaults_validate_and_rules_reject_inconsistent_values():
     params = guidance_params()
-    assert params.guidance_enabled is False and params.grid_resolution_m == 0.1
-    with pytest.raises(ParameterError, match="guidance_min_replan_interval_s"):
-        guidance_params(guidance_min_replan_interval_s=5.0, guidance_replan_period_s=2.0)
-    with pytest.raises(ParameterError, match="grid_occupied_log_odds"):
+    assert params.enabled is False and params.grid_resolution_m == 0.1
+    with pytest.raises(ParameterError, match="guidance.min_replan_interval_s"):
+        guidance_params(min_replan_interval_s=5.0, replan_period_s=2.0)
+    with pytest.raises(ParameterError, match="guidance.grid_occupied_log_odds"):
         guidance_params(grid_occupied_log_odds=4.0, grid_log_odds_max=3.5)
     with pytest.raises(ParameterError, match="cells"):
         guidance_params(grid_width_m=500.0, grid_height_m=500.0, grid_resolution_m=0.02)
     with pytest.raises(ValueError, match="missing"):
-        GuidanceParams.from_values({"guidance_enabled": True})
+        GuidanceParams.from_values({"guidance.enabled": True})
 
 
 def test_goal_in_clear_sight_is_the_target():

@@ -1,5 +1,7 @@
 """Planner parameters: the paper profile is Table 1, the rest derives from the robot description by the
 documented rules unless set, range and cross-rule rejection, the shipped YAML file."""
+import re
+
 import pytest
 
 from iapf_common.parameters import ParameterError, load_ros_params_file
@@ -35,8 +37,8 @@ def test_every_derived_parameter_follows_its_documented_rule(radius_m):
     expected = {"S_m": s_m, "rho0_m": 2.0 * s_m, "R0_m": 2.5 * s_m, "d0_m": 2.0 * s_m,
                 "obstacle_resolution_m": 0.5 * s_m, "goal_tolerance_m": 0.1 * s_m, "stop_zone_margin_m": 0.1 * s_m,
                 "slowdown_zone_margin_m": 0.3 * s_m, "k_rx": 1000.0 * s_m**4, "k_rv": 1000.0 * s_m,
-                "k_ra": 1000.0 * s_m, "k_av": 200.0 * s_m, "k_aa": 200.0 * s_m, "grid_resolution_m": 0.1 * s_m,
-                "guidance_lookahead_m": 2.0 * s_m, "proximity_slowdown_m": 0.5 * s_m,
+                "k_ra": 1000.0 * s_m, "k_av": 200.0 * s_m, "k_aa": 200.0 * s_m, "guidance.grid_resolution_m": 0.1 * s_m,
+                "guidance.lookahead_m": 2.0 * s_m, "proximity_slowdown_m": 0.5 * s_m,
                 "required_movement_radius_m": 0.5 * s_m, "backoff_distance_m": 0.3 * s_m}
     assert {name: values[name] for name in expected} == pytest.approx(expected, rel=1e-12)
     for spec in PLANNER_PARAMETERS:
@@ -109,3 +111,15 @@ def test_from_values_needs_the_validated_dict():
 def test_the_parameter_page_is_generated_from_the_declaration():
     from iapf_planner import param_docs
     assert param_docs.main(["--check"]) == 0, "run: python -m iapf_planner.param_docs"
+
+
+GUIDANCE_RENAMES = [(f"guidance_{name}", f"guidance.{name}") for name in
+                    ("enabled", "use_map", "lookahead_m", "clearance_penalty", "replan_period_s")] + \
+                   [(f"grid_{name}", f"guidance.grid_{name}") for name in ("width_m", "resolution_m", "log_odds_hit")]
+
+
+@pytest.mark.parametrize("old, new", GUIDANCE_RENAMES)
+def test_a_guidance_parameter_under_its_old_flat_name_is_refused_with_its_namespaced_name(old, new):
+    with pytest.raises(ParameterError, match=re.escape(f"{old}: unknown parameter (did you mean '{new}'?)")):
+        planner_values({old: 1.0})
+    assert new in planner_values({})

@@ -1,7 +1,7 @@
 """``bag_replan BAG``: re-run the planner of a recorded run deterministically and diff its commands.
 
 No DDS and no clock: the recorded inputs (``/odom``, ``/uwb/tag0/pose``, ``/goal_pose``, ``/uwb/tag1/pose``,
-``/scan``, and ``/map`` with ``guidance_use_map``) go through the planner node's own code, the
+``/scan``, and ``/map`` with ``guidance.use_map``) go through the planner node's own code, the
 :class:`~iapf_planner.inputs.InputQueue` that orders them and the
 :class:`~iapf_planner.pipeline.NavigationPipeline`, and the pipeline steps at the sim time of every recorded
 ``/iapf/status`` (the recorded planner's steps) on every input stamped at or before it, in stamp order. Each
@@ -120,7 +120,7 @@ def planner_values(recording: Recording, params_file: Optional[Path] = None,
             raise UsageError(f"the recorded {SCENARIO_TOPIC} is not a valid scenario: {error}") from error
         values.update(scenario.planner_overrides)
         if any(step.guidance != "off" for step in recording.steps):
-            values.update({"guidance_enabled": True, **grid_overrides(scenario)})
+            values.update({"guidance.enabled": True, **grid_overrides(scenario)})
     if first.algorithm:
         values["algorithm"] = first.algorithm
     if params_file is not None:
@@ -148,7 +148,7 @@ class Replan:
 def replan(recording: Recording, values: Mapping[str, Any]) -> Replan:
     """Step a fresh pipeline at every recorded step on the inputs stamped at or before it."""
     pipeline = NavigationPipeline(PlannerParams.from_values(values))
-    if recording.site_map is not None and values["guidance_enabled"] and values["guidance_use_map"]:
+    if recording.site_map is not None and values["guidance.enabled"] and values["guidance.use_map"]:
         pipeline.on_map(recording.site_map)
     queue = InputQueue()
     pending = sorted(recording.readings, key=lambda reading: reading.t_ns)

@@ -2,7 +2,7 @@
 ``(index, output)`` pairs as the outputs finish, in any order; :func:`parallel_map` puts them back in input
 order behind one progress bar, :func:`finished_outputs` hands them over as they come (to log them).
 
-The engines (:func:`engine_for`, the tools' ``--jobs`` and ``--scheduler``):
+The engines (:func:`open_engine`, the tools' ``--jobs`` and ``--scheduler``):
 
 * :func:`in_this_process`: the tasks one after the other (``--jobs 1``, the default);
 * :func:`dask_engine` on Dask distributed: an embedded ``LocalCluster`` (:func:`local_cluster`) of ``--jobs N``
@@ -102,16 +102,21 @@ def serve_local_cluster(workers: int) -> None:
         sys.stdin.read()
 
 
-def engine_for(jobs: int = 1, scheduler: Optional[str] = None) -> Engine:
-    """The engine of the tools' options: the cluster at ``scheduler``, else ``jobs`` local Dask workers (1: this
-    process)."""
+@contextlib.contextmanager
+def open_engine(jobs: int = 1, scheduler: Optional[str] = None) -> Iterator[Engine]:
+    """The engine of the tools' options for a whole run: the cluster at ``scheduler``, else ``jobs`` workers of
+    one :func:`local_cluster` started here and shut down on exit (``jobs`` 1: this process)."""
     if scheduler is not None:
-        return dask_engine(scheduler=scheduler)
-    return in_this_process if jobs <= 1 else dask_engine(jobs)
+        yield dask_engine(scheduler=scheduler)
+    elif jobs <= 1:
+        yield in_this_process
+    else:
+        with local_cluster(jobs) as address:
+            yield dask_engine(scheduler=address)
 
 
 def add_engine_arguments(parser) -> None:
-    """The ``--jobs`` and ``--scheduler`` options (argparse ``parser``); :func:`engine_for` reads them."""
+    """The ``--jobs`` and ``--scheduler`` options (argparse ``parser``); :func:`open_engine` takes them."""
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
                         help="episodes at once: N > 1 starts an embedded Dask LocalCluster of N worker "
                              "processes (default 1: in this process)")

@@ -27,7 +27,7 @@ from iapf_common.paths import config_file
 from iapf_common.suggest import did_you_mean
 from sim_world.scenario import Scenario, ScenarioError, scenario_names
 
-from iapf_bringup.evaluation.engine import Engine, add_engine_arguments, engine_for, in_this_process
+from iapf_bringup.evaluation.engine import Engine, add_engine_arguments, in_this_process, open_engine
 from iapf_bringup.evaluation.harness import Episode, Track, run_episodes, tracks_of
 from iapf_bringup.headless import LOCAL_PLANNERS, load_config
 from iapf_bringup.evaluation.pages import write_results, write_results_docs
@@ -103,8 +103,9 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     if args.random > 0:
         seeds, dropped = solvable_random_seeds(args.random)
         random_names = [f"random_{seed}" for seed in seeds]
-    rows, tracks = run_all(names + random_names, engine_for(args.jobs, args.scheduler), not args.no_progress,
-                           overrides, args.algorithms, args.results)
+    with open_engine(args.jobs, args.scheduler) as engine:
+        rows, tracks = run_all(names + random_names, engine, not args.no_progress, overrides, args.algorithms,
+                               args.results)
     groups = {}
     for label, members in ((SET_LABELS["paper"], PAPER_SCENARIOS), (SET_LABELS["arena"], ARENA_SCENARIOS),
                            (f"random worlds ({len(random_names)} solvable)", random_names),

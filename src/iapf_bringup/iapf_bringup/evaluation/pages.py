@@ -98,9 +98,9 @@ beams), UWB and wheel odometry in the loop, `iapf_planner.pipeline.NavigationPip
 turning scans into obstacle points, and the local planner chosen per run: classic APF (Eqs 1-8), IAPF
 (the paper's method, `config/iapf_planner.yaml`), IAPF + guidance (the same IAPF attracted to a carrot on a
 global path over an online occupancy grid of the scans while the goal is out of clear sight, Section 7's
-proposal, `src/iapf_planner/GUIDANCE.md`; `guidance_enabled: true`, the grid laid over the world's bounds,
+proposal, `src/iapf_planner/GUIDANCE.md`; `guidance.enabled: true`, the grid laid over the world's bounds,
 its edge a wall to the global path), IAPF + guidance + map (the same, the grid seeded at the start with the
-site map sim_world publishes on `/map`, as Nav2's static layer: `guidance_use_map: true`) or DWA (Fox,
+site map sim_world publishes on `/map`, as Nav2's static layer: `guidance.use_map: true`) or DWA (Fox,
 Burgard, Thrun, "The dynamic window approach to collision avoidance", IEEE RAM 1997; `iapf_planner.baselines.dwa`,
 default parameters, the same speed, turn-rate and acceleration limits as APF/IAPF).
 All five see the same seeded worlds with the same sensor noise; only IAPF + guidance + map is given the map.

@@ -22,7 +22,7 @@ from iapf_planner.baselines.dwa import DwaLimits, DwaParams, DwaPlanner
 from iapf_planner.params import default_params
 from iapf_planner.potential.planner import Planner, PlannerInput
 
-from iapf_bringup.evaluation.engine import engine_for
+from iapf_bringup.evaluation.engine import open_engine
 from iapf_bringup.evaluation.harness import Episode, run_episodes
 
 CONTROL_PERIOD_S = 0.1
@@ -117,11 +117,12 @@ def step_costs_ms(point_counts: Sequence[int] = (360, 1440), steps: int = 200) -
 
 def throughput_worlds_per_min(jobs: int, names: Sequence[str] = THROUGHPUT_WORLDS) -> float:
     """Worlds per wall minute: each of ``names`` run for :data:`THROUGHPUT_SIM_S` sim seconds with IAPF, on
-    ``jobs`` workers (1: this process, more: a Dask LocalCluster, whose start-up is counted)."""
+    ``jobs`` workers (1: this process, more: a Dask LocalCluster, its start-up not counted)."""
     episodes = [Episode(name, "iapf", timeout_s=THROUGHPUT_SIM_S) for name in names]
-    began = time.perf_counter()
-    run_episodes(episodes, engine_for(jobs), progress=False, label="throughput")
-    return 60.0 * len(names) / (time.perf_counter() - began)
+    with open_engine(jobs) as engine:
+        began = time.perf_counter()
+        run_episodes(episodes, engine, progress=False, label="throughput")
+        return 60.0 * len(names) / (time.perf_counter() - began)
 
 
 @dataclasses.dataclass

@@ -41,7 +41,7 @@ from typing import Optional, Sequence
 from iapf_common.cli import run_command, writable_dir
 from iapf_common.paths import config_file
 
-from iapf_bringup.evaluation.engine import add_engine_arguments, engine_for
+from iapf_bringup.evaluation.engine import add_engine_arguments, open_engine
 from iapf_bringup.evaluation.harness import run_suite
 from iapf_bringup.headless import LOCAL_PLANNERS
 from iapf_bringup.evaluation.pages import write_family_page, write_suite_page
@@ -69,8 +69,8 @@ def suite_sets(seeds: int, quick: bool = False) -> dict[str, list[str]]:
 
 def _run_families(args, command: str) -> int:
     sets = family_sets(args.families, args.split, args.limit)
-    result = run_suite(sets, args.planners, engine_for(args.jobs, args.scheduler), not args.no_progress,
-                       log=args.results)
+    with open_engine(args.jobs, args.scheduler) as engine:
+        result = run_suite(sets, args.planners, engine, not args.no_progress, log=args.results)
     page = write_family_page(result, sets, args.split, args.docs_dir, command)
     print(family_table(result.rows, sets))
     print(f"wrote {page} ({result.wall_s / 60.0:.1f} min)")
@@ -105,8 +105,8 @@ def _main(argv: Optional[Sequence[str]]) -> int:
         return _run_families(args, command.strip())
     began = time.perf_counter()
     sets = suite_sets(args.seeds, args.quick)
-    result = run_suite(sets, args.planners, engine_for(args.jobs, args.scheduler), not args.no_progress,
-                       log=args.results)
+    with open_engine(args.jobs, args.scheduler) as engine:
+        result = run_suite(sets, args.planners, engine, not args.no_progress, log=args.results)
     figures = measure_speed(args.quick)
     result.wall_s = time.perf_counter() - began
     page = write_suite_page(result, sets, figures, args.docs_dir, args.out, command.strip())

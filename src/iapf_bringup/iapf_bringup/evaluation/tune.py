@@ -6,7 +6,8 @@ An Optuna study (TPE, or CMA-ES with ``--sampler cmaes``) searches a chosen set 
 the local planner ``--planner`` (the episode harness, :mod:`iapf_bringup.evaluation.harness`) and scores:
 
 * objective: the mean BARN score over the worlds (``barn``: ``success * OT / clip(AT, 2 OT, 8 OT)``, maximised);
-* constraints (Optuna's ``constraints_func``: feasible when every value is <= 0): the number of collisions and
+* constraints (Optuna's ``Trial.set_constraint``: feasible when every value is <= 0; TPE ranks infeasible
+  trials below the feasible ones, and the best trial is chosen feasible first): the number of collisions and
   the number of failed runs. A combination the parameter rules refuse (e.g. ``rho0_m`` not above ``S_m``) is
   not run: it scores 0 with every world counted failed, so the sampler learns to avoid it.
 
@@ -32,6 +33,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
@@ -41,7 +43,8 @@ import yaml
 from iapf_common.cli import UsageError, name_value, run_command, writable_dir
 from iapf_common.parameters import ParameterError, load_ros_params_file
 
-from iapf_bringup.evaluation.engine import Engine, add_engine_arguments, engine_for, finished_outputs
+from iapf_bringup.evaluation.engine import (Engine, add_engine_arguments, finished_outputs, in_this_process,
+                                            open_engine, parallel_map)
 from iapf_bringup.evaluation.harness import (Episode, EpisodeOutput, WorldReferences, run_episode, time_budget_s,
                                              with_references, world_references)
 from iapf_bringup.evaluation.worlds import FAMILIES, family_sets, load_world
@@ -100,9 +103,9 @@ class Score:
         return self.runs - self.successes
 
     @property
-    def constraints(self) -> list[float]:
-        """Optuna's constraint values (feasible: all <= 0): collisions, failed runs."""
-        return [float(self.collisions), float(self.failures)]
+    def constraints(self) -> dict[str, float]:
+        """Optuna's constraint values (feasible: all <= 0)."""
+        return {"collisions": float(self.collisions), "failed_runs": float(self.failures)}
 
 
 def score(rows: Sequence[Mapping[str, Any]]) -> Score:
@@ -111,12 +114,14 @@ def score(rows: Sequence[Mapping[str, Any]]) -> Score:
 
 
 class Worlds:
-    """The solvable worlds of a split with their references and time budgets."""
+    """The solvable worlds of a split, with their references (on ``engine``) and time budgets."""
 
-    def __init__(self, names: Sequence[str]):
-        references = {name: world_references(name) for name in names}
-        self.references: dict[str, WorldReferences] = {name: r for name, r in references.items() if r.solvable}
-        self.budgets_s = {name: time_budget_s(load_world(name), r.shortest_m) for name, r in self.references.items()}
+    def __init__(self, names: Sequence[str], engine: Engine = in_this_process, progress: bool = False):
+        references = parallel_map(world_references, list(names), engine, progress, "references")
+        self.references = {name: r for name, r in zip(names, references) if r.solvable}
+        self.scenarios = {name: load_world(name) for name in self.references}
+        self.budgets_s = {name: time_budget_s(self.scenarios[name], r.shortest_m)
+                          for name, r in self.references.items()}
 
     @property
     def names(self) -> list[str]:
@@ -128,15 +133,14 @@ class Worlds:
     def row(self, output: EpisodeOutput) -> dict[str, Any]:
         return with_references(output.row, self.references[output.episode.world])
 
-
-def refusal(worlds: Worlds, overrides: Mapping[str, Any]) -> Optional[str]:
-    """Why the planner refuses ``overrides`` in these worlds (None: it accepts them)."""
-    try:
-        for name in worlds.names:
-            load_config(load_world(name), overrides)
-    except ParameterError as error:
-        return str(error)
-    return None
+    def refusal(self, overrides: Mapping[str, Any]) -> Optional[str]:
+        """Why the planner refuses ``overrides`` in these worlds (None: it accepts them)."""
+        try:
+            for scenario in self.scenarios.values():
+                load_config(scenario, overrides)
+        except ParameterError as error:
+            return str(error)
+        return None
 
 
 def evaluate_rows(worlds: Worlds, planner: str, overrides: Mapping[str, Any], engine: Engine, progress: bool,
@@ -148,8 +152,9 @@ def evaluate_rows(worlds: Worlds, planner: str, overrides: Mapping[str, Any], en
     return rows
 
 
-def _constraints(trial) -> Sequence[float]:
-    return trial.user_attrs.get("constraints", [math.inf])
+def violation(trial) -> float:
+    """How far a finished trial is from feasible (0: feasible)."""
+    return sum(max(0.0, value) for value in trial.constraints.values()) if trial.constraints else math.inf
 
 
 def open_study(storage: str, name: str, sampler: str, seed: int):
@@ -157,13 +162,13 @@ def open_study(storage: str, name: str, sampler: str, seed: int):
     enqueued again."""
     import optuna
 
-    samplers = {"tpe": lambda: optuna.samplers.TPESampler(seed=seed, constraints_func=_constraints),
+    samplers = {"tpe": lambda: optuna.samplers.TPESampler(seed=seed),
                 "cmaes": lambda: optuna.samplers.CmaEsSampler(seed=seed)}
     study = optuna.create_study(storage=storage, study_name=name, direction="maximize",
                                 sampler=samplers[sampler](), load_if_exists=True)
     for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
-        study.enqueue_trial(trial.params, skip_if_exists=True)
+        study.enqueue_trial(trial.params)
     return study
 
 
@@ -181,7 +186,7 @@ def optimize(study, space: Sequence[Dimension], worlds: Worlds, planner: str, ba
         for _ in range(min(parallel, remaining)):
             trial = study.ask()
             overrides = {**base, **{d.name: d.suggest(trial) for d in space}}
-            reason = refusal(worlds, overrides)
+            reason = worlds.refusal(overrides)
             if reason is None:
                 batch[trial.number] = (trial, overrides)
             else:
@@ -198,7 +203,8 @@ def optimize(study, space: Sequence[Dimension], worlds: Worlds, planner: str, ba
 
 
 def _tell(study, trial, result: Score, refused: str = "") -> None:
-    trial.set_user_attr("constraints", result.constraints)
+    for key, value in result.constraints.items():
+        trial.set_constraint(key, value)
     trial.set_user_attr("successes", result.successes)
     trial.set_user_attr("collisions", result.collisions)
     trial.set_user_attr("runs", result.runs)
@@ -209,7 +215,7 @@ def _tell(study, trial, result: Score, refused: str = "") -> None:
 
 def best_trial(study):
     """The feasible trial with the best score, else the least infeasible one (fewest violations, then score)."""
-    return min(completed(study), key=lambda t: (sum(max(0.0, c) for c in _constraints(t)), -t.value, t.number))
+    return min(completed(study), key=lambda t: (violation(t), -t.value, t.number))
 
 
 def params_file_text(values: Mapping[str, Any], comment: str) -> str:
@@ -222,7 +228,7 @@ def write_params_file(path: Path, values: Mapping[str, Any], comment: str, world
     """Write ``values`` as a planner parameter file, after checking it reads back and validates in ``worlds``."""
     text = params_file_text(values, comment)
     path.write_text(text)
-    reason = refusal(worlds, load_ros_params_file(path, PLANNER_NODE))
+    reason = worlds.refusal(load_ros_params_file(path, PLANNER_NODE))
     if reason is not None:
         raise ParameterError(f"{path}: the tuned parameters do not validate: {reason}")
 
@@ -303,37 +309,44 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     args = parser.parse_args(argv)
     if args.trials < 1 or args.parallel < 1 or args.limit < 1 or args.held_out_limit < 0:
         raise UsageError("--trials, --parallel and --limit must be at least 1, --held-out-limit at least 0")
-    out = writable_dir(args.out, "--out")
-    space = args.param or list(DEFAULT_SPACE)
-    base = {**PLANNER_VALUES.get(args.planner, {}), **dict(args.set)}
-    training = Worlds(family_sets([args.family], "training", args.limit)[args.family])
-    held_out = Worlds(family_sets([args.family], "held_out", args.held_out_limit)[args.family])
-    for d in space:  # a misspelt name fails here, with the planner's did-you-mean, before the first trial
-        reason = refusal(training, {**base, d.name: d.low})
-        if reason is not None and "unknown" in reason:
-            raise UsageError(f"--param {d.name}: {reason}")
+    writable_dir(args.out, "--out")
+    command = "tune " + " ".join(sys.argv[1:] if argv is None else argv)
+    with open_engine(args.jobs, args.scheduler) as engine:
+        report = run_tune(args, engine, command)
+    print(report)
+    return 0
+
+
+def run_tune(args: argparse.Namespace, engine: Engine, command: str) -> str:
+    """The study of the parsed ``args`` on ``engine``: optimise, write tuned.yaml, report the held-out seeds."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = open_study(args.storage or f"sqlite:///{out.resolve() / 'study.db'}",
+    warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+    space, progress = args.param or list(DEFAULT_SPACE), not args.no_progress
+    base = {**PLANNER_VALUES.get(args.planner, {}), **dict(args.set)}
+    training = Worlds(family_sets([args.family], "training", args.limit)[args.family], engine, progress)
+    for d in space:  # a misspelt name fails here, with the planner's did-you-mean, before the first trial
+        reason = training.refusal({**base, d.name: d.low})
+        if reason is not None and "unknown" in reason:
+            raise UsageError(f"--param {d.name}: {reason}")
+    study = open_study(args.storage or f"sqlite:///{args.out.resolve() / 'study.db'}",
                        args.study_name or f"{args.family}_{args.planner}", args.sampler, args.seed)
-    engine, progress = engine_for(args.jobs, args.scheduler), not args.no_progress
     optimize(study, space, training, args.planner, base, args.trials, args.parallel, engine, progress)
     best = best_trial(study)
     tuned = {**base, **best.params}
-    command = "tune " + " ".join(sys.argv[1:] if argv is None else argv)
-    write_params_file(out / "tuned.yaml", tuned, f"Planner parameters fitted by `{command}`\n(study "
+    write_params_file(args.out / "tuned.yaml", tuned, f"Planner parameters fitted by `{command}`\n(study "
                       f"{study.study_name}, trial {best.number}, training mean BARN {best.value:.3f}); use with "
                       f"--ros-args --params-file or evaluate --params-file.", training)
+    held_out = Worlds(family_sets([args.family], "held_out", args.held_out_limit)[args.family], engine, progress)
     held = {label: score(evaluate_rows(held_out, args.planner, overrides, engine, progress, f"held-out {label}"))
             for label, overrides in (("defaults", base), ("tuned", tuned))} if held_out.names else {}
     training_score = Score(best.value, best.user_attrs["runs"], best.user_attrs["successes"],
                            best.user_attrs["collisions"])
-    plots = save_plots(study, out) if len(completed(study)) > 1 else []
+    plots = save_plots(study, args.out) if len(completed(study)) > 1 else []
     report = report_text(args.family, args.planner, study, best, training_score, held, space, plots, command)
-    (out / "report.md").write_text(report)
-    print(report)
-    return 0
+    (args.out / "report.md").write_text(report)
+    return report
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

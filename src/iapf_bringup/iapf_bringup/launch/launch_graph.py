@@ -112,7 +112,7 @@ def episode_graph(scenario: str, summary_path: Path, algorithm: str = "iapf", dr
 def guidance_overrides(scenario: str) -> dict[str, Any]:
     """Planner values of IAPF + global guidance with its grid laid over ``scenario``'s bounds (as the suite and
     the evaluation run it: the bounds' edge is a wall to the global path)."""
-    return {"guidance_enabled": True, **grid_overrides(load_scenario(resolve_scenario_path(scenario)))}
+    return {"guidance.enabled": True, **grid_overrides(load_scenario(resolve_scenario_path(scenario)))}
 
 
 def recording_bag_name(record_dir: str, bag_name: str) -> str:
@@ -347,7 +347,7 @@ def _main(argv: Sequence[str] | None) -> int:
     parser.add_argument("--scenario", default="experiment_arena", help="name under config/scenarios or a path")
     parser.add_argument("--algorithm", choices=("apf", "iapf"), default="iapf")
     parser.add_argument("--guidance", action="store_true",
-                        help="IAPF + global guidance (guidance_enabled, grid over the scenario's bounds)")
+                        help="IAPF + global guidance (guidance.enabled, grid over the scenario's bounds)")
     parser.add_argument("--drive", choices=("joint_commands", "cmd_vel"), default="joint_commands")
     parser.add_argument("--robot", default=None, metavar="NAME",
                         help="robot description under config/robots/ (or a file) given to every node; default: "

@@ -85,8 +85,8 @@ def _finite_xy(name: str, value) -> np.ndarray:
 
 def _replan_policy(p: GuidanceParams) -> ReplanPolicy:
     """The replanning policy of the guidance parameters."""
-    return ReplanPolicy(p.guidance_replan_period_s, p.guidance_min_replan_interval_s, p.guidance_goal_shift_m,
-                        p.guidance_path_deviation_m)
+    return ReplanPolicy(p.replan_period_s, p.min_replan_interval_s, p.goal_shift_m,
+                        p.path_deviation_m)
 
 
 class GlobalGuidance:
@@ -98,7 +98,7 @@ class GlobalGuidance:
                                             p.grid_resolution_m)
         self.grid = OccupancyGrid(geometry, p.grid_log_odds_hit, p.grid_log_odds_miss, p.grid_log_odds_min,
                                   p.grid_log_odds_max, p.grid_occupied_log_odds, robot_radius_m, safety_m,
-                                  p.guidance_clearance_penalty)
+                                  p.clearance_penalty)
         self.policy = _replan_policy(p)
         self._graph = GridGraph(geometry)
         self.path: Optional[GlobalPath] = None
@@ -134,9 +134,9 @@ class GlobalGuidance:
         layers = self.grid.layers()
         reason = replan_reason(self.policy, t_s, self.planned_t_s, self.path, layers, robot_xy, goal_xy)
         if reason is not None:
-            self.path = plan_path(layers, robot_xy, goal_xy, self.params.guidance_unknown_penalty,
-                                  self.params.guidance_snap_distance_m, self._graph)
+            self.path = plan_path(layers, robot_xy, goal_xy, self.params.unknown_penalty,
+                                  self.params.snap_distance_m, self._graph)
             self.planned_t_s = t_s
-        target_xy, mode = select_target(layers, robot_xy, goal_xy, self.path, self.params.guidance_lookahead_m)
+        target_xy, mode = select_target(layers, robot_xy, goal_xy, self.path, self.params.lookahead_m)
         path_xy = self.path.points_xy if self.path.status == FOUND else np.zeros((0, 2))
         return GuidanceResult(np.array(target_xy, dtype=float), mode, path_xy.copy(), reason, self.path.reason)
