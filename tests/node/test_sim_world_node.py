@@ -361,3 +361,22 @@ def test_joint_commands_without_the_drive_wheels_are_ignored_with_a_warning(ros_
 
     assert h.spin_until(drive)
     assert h.sim.robot.state.v_mps == pytest.approx(0.4, abs=1e-6) and h.sim.robot.state.x_m > 1.2
+
+
+def test_lockstep_holds_t0_while_a_managed_start_node_is_not_active(ros_context, executor, scenario_file):
+    """A managed planner is in the graph before its configure subscribes it (and steps only once active): the
+    world must not leave t = 0 before the node reports the state active on its get_state service."""
+    from rclpy.lifecycle import LifecycleNode
+
+    h = Harness(ros_context, executor, scenario_file, lockstep=True, lockstep_start_nodes=["managed_planner"],
+                lockstep_timeout_s=30.0)
+    managed = LifecycleNode("managed_planner", context=ros_context)
+    executor.add_node(managed)
+    assert h.spin_until(lambda: len(h.truths) >= 40, wall_s=60.0)  # about 2 s of wall time at t = 0
+    assert h.sim.pacer.phase == "start" and {seconds_of(m.header.stamp) for m in h.truths} == {0.0}
+    managed.trigger_configure()
+    assert h.spin_until(lambda: len(h.truths) >= 80, wall_s=60.0)
+    assert h.sim.pacer.phase == "start"  # configured is not active
+    managed.trigger_activate()
+    assert h.spin_until(lambda: h.sim.t_s > 0.0, wall_s=60.0)
+    managed.destroy_node()

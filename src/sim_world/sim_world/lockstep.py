@@ -25,7 +25,8 @@ Either wait ends after ``timeout_s`` of wall time (a dead or starved node): a se
 waited for until it reports again, a planner that missed it is waited for again at its next step.
 
 Before the first step the world is held at t = 0 (**start**): the nodes named in ``start_nodes`` must be in
-the ROS graph, every sensor must have reported t = 0 with each of its sample publishers matched to every
+the ROS graph and, if they are managed (lifecycle) nodes, active (configured, so subscribed, and stepping: as
+Nav2's lifecycle manager waits for its servers), every sensor must have reported t = 0 with each of its sample publishers matched to every
 subscriber sim_world can see, and sim_world's own publishers must be matched, for :data:`START_SETTLE_S`;
 meanwhile the node republishes t = 0. So no node starts late into a moving world, and a late start does not
 change the run.
@@ -39,10 +40,7 @@ from typing import Iterable, Mapping, Optional, Protocol, Sequence
 from iapf_common.schedule import PeriodicSchedule
 
 START, SENSING, PLANNING = "start", "sensing", "planning"
-START_SETTLE_S = 3.0
-"""Seconds the start conditions must hold: the recorder finds topics by polling every 0.5 s, and a managed
-node (the planner) is in the ROS graph before its configure has created its subscriptions, which on a busy
-machine takes a second or two (a stopgap: the start does not yet see whether the planner listens)."""
+START_SETTLE_S = 1.0
 """Wall seconds the start conditions must hold before the world leaves t = 0: two discovery periods of the
 recorder (0.5 s), so a recording holds the run from its first step."""
 
@@ -97,6 +95,10 @@ class LockstepGraph(Protocol):
 
     def subscriber_count(self, topic: str) -> int:
         """The subscribers sim_world can see on ``topic``."""
+
+    def node_active(self, name: str) -> bool:
+        """Whether the node ``name`` (fully qualified) takes part: a managed node once it reports the state
+        active, any other node once it is in the graph."""
 
 
 WAITING_FOR_MATCHES = "publishers to match their subscribers"
@@ -223,8 +225,9 @@ class LockstepPacer:
                    for topic in {topic for subscribers in self._subscribers.values() for topic in subscribers}}
         present = {name.strip("/") for name in graph.node_names()}
         missing = self.start_nodes - present
+        inactive = sorted(name for name in self.start_nodes & present if not graph.node_active("/" + name))
         unreported = sorted(node for node, t_ns in self._reported.items() if t_ns < 0)
-        ready = not missing and not unreported and matched and all(
+        ready = not missing and not inactive and not unreported and matched and all(
             all(count >= visible.get(topic, 0) for topic, count in self._subscribers.get(node, {}).items())
             for node in self._reported)
         if not ready:
@@ -236,7 +239,7 @@ class LockstepPacer:
                 pacing = self._advance(wall_s)
                 return Pacing(pacing.publish_clock, pacing.step_due, republish_start=True, started=True,
                               notes=pacing.notes)
-        waiting = tuple(sorted(missing)) + tuple(unreported)
+        waiting = tuple(sorted(missing)) + tuple(f"{name} to be active" for name in inactive) + tuple(unreported)
         return Pacing(republish_start=True, waiting_for=waiting or (WAITING_FOR_MATCHES,), notes=self._take_notes())
 
     def _clock_due(self, wall_s: float) -> bool:

@@ -37,7 +37,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
+from lifecycle_msgs.msg import State as LifecycleStateMsg
+from lifecycle_msgs.srv import GetState
+from rclpy.client import Client
+from rclpy.node import Node, NodeNameNonExistentError
+from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -111,12 +115,52 @@ def _fqn(name: str, namespace: str) -> str:
     return f"{namespace.rstrip('/')}/{name}"
 
 
-class NodeGraph:
-    """The ROS graph seen from ``node`` with its step publishers ``own``, as the lockstep pacer asks it
-    (:class:`sim_world.lockstep.LockstepGraph`)."""
+class LifecycleStates:
+    """Which managed nodes are active, asked through their ``<node>/get_state`` service (lifecycle_msgs), as
+    Nav2's lifecycle manager asks its servers; a node that offers no such service is not managed."""
 
-    def __init__(self, node: Node, own: tuple):
-        self._node, self._own = node, own
+    def __init__(self, node: Node):
+        self._node = node
+        self._clients: dict[str, Client] = {}
+        self._answers: dict[str, Future] = {}
+        self._active: set[str] = set()
+
+    def active(self, name: str) -> bool:
+        """Whether the node ``name`` (fully qualified) is active or not managed; asks again when not yet."""
+        if name in self._active:
+            return True
+        if name not in self._clients:
+            if not self._offers_get_state(name):
+                return True
+            self._clients[name] = self._node.create_client(GetState, f"{name}/get_state")
+        answer = self._answers.get(name)
+        if answer is not None and answer.done():
+            result = answer.result()
+            if result is not None and result.current_state.id == LifecycleStateMsg.PRIMARY_STATE_ACTIVE:
+                self._active.add(name)
+                return True
+        if (answer is None or answer.done()) and self._clients[name].service_is_ready():
+            self._answers[name] = self._clients[name].call_async(GetState.Request())
+        return False
+
+    def _offers_get_state(self, name: str) -> bool:
+        namespace, _, base = name.rpartition("/")
+        try:
+            services = self._node.get_service_names_and_types_by_node(base, namespace or "/")
+        except NodeNameNonExistentError:
+            return False
+        return any(service == f"{name}/get_state" for service, _ in services)
+
+
+class NodeGraph:
+    """The ROS graph seen from ``node`` with its step publishers ``own`` and the lifecycle states it has
+    asked, as the lockstep pacer asks it (:class:`sim_world.lockstep.LockstepGraph`)."""
+
+    def __init__(self, node: Node, own: tuple, lifecycle: LifecycleStates):
+        self._node, self._own, self._lifecycle = node, own, lifecycle
+
+    def node_active(self, name: str) -> bool:
+        return self._lifecycle.active(name)
 
     def tick_publishers(self) -> list[str]:
         return [_fqn(info.node_name, info.node_namespace)
@@ -153,6 +197,7 @@ class SimWorldNode(Node):
         self.steps = 0
         self.outcome: str | None = None
         self.summary: dict | None = None
+        self._lifecycle = LifecycleStates(self)
         self.pacer = (LockstepPacer(values["control_period_s"], values["lockstep_timeout_s"],
                                     values["lockstep_step_topics"], values["lockstep_start_nodes"])
                       if values["lockstep"] else None)
@@ -315,7 +360,7 @@ class SimWorldNode(Node):
 
     def _on_watchdog(self) -> None:
         if self.pacer is not None and self.outcome is None:
-            graph = NodeGraph(self, (self.clock_pub, self.truth_pub, self.odom_pub, self.goal_pub))
+            graph = NodeGraph(self, (self.clock_pub, self.truth_pub, self.odom_pub, self.goal_pub), self._lifecycle)
             self._pace(self.pacer.on_watchdog(graph, self._wall_s()))
 
     def step(self) -> None:

@@ -19,6 +19,7 @@ class FakeGraph:
     nodes: list = field(default_factory=list)
     matched: bool = True
     subscribers: dict = field(default_factory=dict)
+    inactive: set = field(default_factory=set)
 
     def tick_publishers(self):
         return self.tick_nodes
@@ -31,6 +32,9 @@ class FakeGraph:
 
     def subscriber_count(self, topic):
         return self.subscribers.get(topic, 0)
+
+    def node_active(self, name):
+        return name not in self.inactive
 
 
 def started(timeout_s=2.0, step_topics=("/scan",)):
@@ -83,6 +87,17 @@ def test_the_start_waits_for_the_named_nodes_every_sensor_and_matched_publishers
     assert not pacer.on_watchdog(graph, 1.3).started  # ... not for 1 s yet
     assert pacer.on_watchdog(graph, 1.5) == Pacing(step_due=True, republish_start=True, started=True)
     assert pacer.phase == PLANNING  # no planner step at t = 0: the first step follows at once
+
+
+def test_a_managed_node_in_the_graph_holds_the_start_until_it_is_active():
+    """A managed planner is in the graph before its configure has subscribed it: the start must wait."""
+    pacer = LockstepPacer(0.1, 2.0, start_nodes=["iapf_planner"], start_settle_s=1.0)
+    graph = FakeGraph([], ["/iapf_planner"], inactive={"/iapf_planner"})
+    assert pacer.on_watchdog(graph, 0.0).waiting_for == ("iapf_planner to be active",)
+    assert not pacer.on_watchdog(graph, 5.0).started
+    graph.inactive.clear()
+    assert not pacer.on_watchdog(graph, 5.1).started  # the settling time counts from now
+    assert pacer.on_watchdog(graph, 6.1).started
 
 
 def test_a_sensor_appearing_in_the_graph_holds_the_start_until_it_reports():
