@@ -41,7 +41,7 @@ def test_the_same_seeds_give_the_same_rows_whatever_the_number_of_workers(serial
 def test_a_worker_killed_mid_run_loses_no_row(serial_rows):
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with Client(cluster) as client:
             client.wait_for_workers(2)
             engine = dask_engine(scheduler=cluster.scheduler_address)

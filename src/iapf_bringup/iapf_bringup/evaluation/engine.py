@@ -96,7 +96,7 @@ def serve_local_cluster(workers: int) -> None:
     close it when stdin closes (the parent of :func:`local_cluster` is done or gone)."""
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR) as cluster:
         print(cluster.scheduler_address, flush=True)
         sys.stdin.read()

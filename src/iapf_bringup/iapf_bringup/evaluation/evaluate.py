@@ -21,14 +21,14 @@ import sys
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
-from iapf_common.cli import UsageError, name_value, run_command, writable_dir
-from iapf_common.parameters import load_ros_params_file
+from iapf_common.cli import UsageError, run_command, writable_dir
 from iapf_common.paths import config_file
 from iapf_common.suggest import did_you_mean
 from sim_world.scenario import Scenario, ScenarioError, scenario_names
 
 from iapf_bringup.evaluation.engine import Engine, add_engine_arguments, in_this_process, open_engine
-from iapf_bringup.evaluation.harness import Episode, Track, run_episodes, tracks_of
+from iapf_bringup.evaluation.harness import (Episode, Track, add_override_arguments, add_results_argument, overrides_of,
+                                             run_episodes, tracks_of)
 from iapf_bringup.headless import LOCAL_PLANNERS, load_config
 from iapf_bringup.evaluation.pages import write_results, write_results_docs
 from iapf_bringup.evaluation.report import success_rates
@@ -79,20 +79,13 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     parser.add_argument("--algorithms", nargs="+", default=list(LOCAL_PLANNERS), choices=LOCAL_PLANNERS,
                         help="local planners to compare side by side (default: all)")
     add_engine_arguments(parser)
-    parser.add_argument("--results", type=Path, metavar="FILE",
-                        help="episode log (JSON lines): episodes it holds are not run again, each finished one is "
-                             "added, so an interrupted run resumes where it stopped")
+    add_results_argument(parser)
     parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     parser.add_argument("--docs", action="store_true", help="also regenerate docs/results.md and docs/img/")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=name_value,
-                        help="planner parameter override (YAML value), e.g. --set distance_factor=power")
-    parser.add_argument("--params-file", type=Path, metavar="FILE",
-                        help="planner parameters of a ROS parameter file (node iapf_planner, e.g. tune's "
-                             "tuned.yaml) over the config file; --set wins over it")
+    add_override_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    overrides = {**(load_ros_params_file(args.params_file, "iapf_planner") if args.params_file else {}),
-                 **dict(args.set)}
+    overrides = overrides_of(args)
     families = family_sets(args.families, args.split, args.limit)
     names = list(args.scenarios) + [name for members in families.values() for name in members]
     for name in names:  # every input checked before the first episode: one line, exit code 2

@@ -52,6 +52,8 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
+from iapf_common.cli import name_value
+from iapf_common.parameters import load_ros_params_file
 from iapf_common.paths import config_file
 from iapf_planner.safety.progress import GoalApproachChecker
 from sim_world.metrics import (barn_score, contact_kind, episode_metrics, optimistic_exploration_length_m,
@@ -138,6 +140,11 @@ def summarize(run: HeadlessRun, world: World) -> dict[str, Any]:
         "believed_reached": bool(run.modes) and run.modes[-1] == "reached",
         "contact": contact_kind(run.result, world),
     }
+
+
+def episode_row(episode: Episode) -> dict[str, Any]:
+    """Run ``episode`` and keep its row alone (what a parameter study needs: no track crosses the network)."""
+    return run_episode(episode).row
 
 
 def run_episode(episode: Episode) -> EpisodeOutput:
@@ -262,6 +269,31 @@ def with_references(row: Mapping[str, Any], references: WorldReferences) -> dict
             "explore_ratio": path_m / references.explore_m if success else math.nan}
 
 
+def add_override_arguments(parser) -> None:
+    """The ``--params-file`` and ``--set`` options of the tools (argparse ``parser``); :func:`overrides_of`
+    reads them."""
+    parser.add_argument("--params-file", type=Path, metavar="FILE",
+                        help="planner parameters of a ROS parameter file (node iapf_planner, e.g. tune's "
+                             "tuned.yaml) over the config file")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=name_value,
+                        help="a planner parameter (YAML value) over the config file and --params-file, e.g. "
+                             "--set distance_factor=power")
+
+
+def add_results_argument(parser) -> None:
+    """The ``--results FILE`` option: the :class:`EpisodeLog` a run resumes from and adds to."""
+    parser.add_argument("--results", type=Path, metavar="FILE",
+                        help="episode log (JSON lines): episodes it holds are not run again, each finished one is "
+                             "added as it finishes, so an interrupted run started again redoes none")
+
+
+def overrides_of(args) -> dict[str, Any]:
+    """The planner overrides of parsed ``--params-file`` and ``--set`` options (ParameterError for an unreadable
+    file)."""
+    from_file = load_ros_params_file(args.params_file, "iapf_planner") if args.params_file else {}
+    return {**from_file, **dict(args.set)}
+
+
 def cruise_speed_mps(scenario: Scenario) -> float:
     """The planner's cruising speed in ``scenario``: the planner file, the scenario's robot description and its
     overrides resolved as a headless run resolves them."""
@@ -286,9 +318,11 @@ class SuiteResult:
 
 
 def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = LOCAL_PLANNERS, engine: Engine = in_this_process,
-              progress: bool = True, timeout_s: Optional[float] = None, log: Optional[Path] = None) -> SuiteResult:
+              progress: bool = True, timeout_s: Optional[float] = None, log: Optional[Path] = None,
+              planner_overrides: Optional[Mapping[str, Any]] = None) -> SuiteResult:
     """Every solvable world of ``sets`` with every planner, each within :func:`time_budget_s` (``timeout_s``
-    overrides it), on ``engine`` (``log``: the :class:`EpisodeLog` to resume from and add to)."""
+    overrides it), on ``engine`` (``log``: the :class:`EpisodeLog` to resume from and add to;
+    ``planner_overrides`` go to every episode)."""
     started = time.perf_counter()
     worlds = [(set_name, name) for set_name, names in sets.items() for name in names]
     references = parallel_map(world_references, [name for _, name in worlds], engine, progress, "references")
@@ -298,7 +332,7 @@ def run_suite(sets: dict[str, list[str]], planners: Sequence[str] = LOCAL_PLANNE
             unsolvable.setdefault(set_name, []).append(name)
             continue
         budget_s = timeout_s if timeout_s is not None else time_budget_s(load_world(name), world.shortest_m)
-        episodes += [Episode(name, planner, timeout_s=budget_s) for planner in planners]
+        episodes += [Episode(name, planner, dict(planner_overrides or {}), timeout_s=budget_s) for planner in planners]
         contexts += [(set_name, world)] * len(planners)
     outputs = run_episodes(episodes, engine, progress, "suite", log)
     rows = [{"set": set_name, **with_references(output.row, world)}

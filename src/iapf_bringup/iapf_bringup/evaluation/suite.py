@@ -42,7 +42,7 @@ from iapf_common.cli import run_command, writable_dir
 from iapf_common.paths import config_file
 
 from iapf_bringup.evaluation.engine import add_engine_arguments, open_engine
-from iapf_bringup.evaluation.harness import run_suite
+from iapf_bringup.evaluation.harness import add_override_arguments, add_results_argument, overrides_of, run_suite
 from iapf_bringup.headless import LOCAL_PLANNERS
 from iapf_bringup.evaluation.pages import write_family_page, write_suite_page
 from iapf_bringup.evaluation.report import family_table, guidance_section, speed_section, summary_table
@@ -70,7 +70,8 @@ def suite_sets(seeds: int, quick: bool = False) -> dict[str, list[str]]:
 def _run_families(args, command: str) -> int:
     sets = family_sets(args.families, args.split, args.limit)
     with open_engine(args.jobs, args.scheduler) as engine:
-        result = run_suite(sets, args.planners, engine, not args.no_progress, log=args.results)
+        result = run_suite(sets, args.planners, engine, not args.no_progress, log=args.results,
+                           planner_overrides=overrides_of(args))
     page = write_family_page(result, sets, args.split, args.docs_dir, command)
     print(family_table(result.rows, sets))
     print(f"wrote {page} ({result.wall_s / 60.0:.1f} min)")
@@ -82,9 +83,7 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     parser.add_argument("--quick", action="store_true", help="one world per set (a smoke run)")
     parser.add_argument("--seeds", type=int, default=10, help="worlds per random set (default 10)")
     add_engine_arguments(parser)
-    parser.add_argument("--results", type=Path, metavar="FILE",
-                        help="episode log (JSON lines) to resume from and add to: an interrupted run started "
-                             "again redoes no finished episode")
+    add_results_argument(parser)
     parser.add_argument("--out", type=Path, default=Path("results/suite"), help="output directory (plots)")
     parser.add_argument("--docs-dir", type=Path, default=config_file("iapf_planner.yaml", "iapf_planner").parents[1] / "docs",
                         help="where benchmarks.md and img/suite_*.png go (default: the repository's docs/)")
@@ -93,6 +92,7 @@ def _main(argv: Optional[Sequence[str]]) -> int:
                         help=f"run these benchmark families instead of the suite ({', '.join(FAMILIES)}); "
                              "writes <docs-dir>/families_<split>.md")
     add_split_arguments(parser)
+    add_override_arguments(parser)
     parser.add_argument("--planners", nargs="+", default=list(LOCAL_PLANNERS), choices=LOCAL_PLANNERS,
                         help="planners to run (default: all)")
     args = parser.parse_args(argv)
@@ -106,7 +106,8 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     began = time.perf_counter()
     sets = suite_sets(args.seeds, args.quick)
     with open_engine(args.jobs, args.scheduler) as engine:
-        result = run_suite(sets, args.planners, engine, not args.no_progress, log=args.results)
+        result = run_suite(sets, args.planners, engine, not args.no_progress, log=args.results,
+                           planner_overrides=overrides_of(args))
     figures = measure_speed(args.quick)
     result.wall_s = time.perf_counter() - began
     page = write_suite_page(result, sets, figures, args.docs_dir, args.out, command.strip())

@@ -40,12 +40,12 @@ from typing import Any, Mapping, Optional, Sequence
 
 import yaml
 
-from iapf_common.cli import UsageError, name_value, run_command, writable_dir
+from iapf_common.cli import UsageError, run_command, writable_dir
 from iapf_common.parameters import ParameterError, load_ros_params_file
 
 from iapf_bringup.evaluation.engine import (Engine, add_engine_arguments, finished_outputs, in_this_process,
                                             open_engine, parallel_map)
-from iapf_bringup.evaluation.harness import (Episode, EpisodeOutput, WorldReferences, run_episode, time_budget_s,
+from iapf_bringup.evaluation.harness import (Episode, add_override_arguments, episode_row, overrides_of, time_budget_s,
                                              with_references, world_references)
 from iapf_bringup.evaluation.worlds import FAMILIES, family_sets, load_world
 from iapf_bringup.headless import LOCAL_PLANNERS, PLANNER_VALUES, load_config
@@ -130,8 +130,9 @@ class Worlds:
     def episodes(self, planner: str, overrides: Mapping[str, Any]) -> list[Episode]:
         return [Episode(name, planner, dict(overrides), timeout_s=self.budgets_s[name]) for name in self.names]
 
-    def row(self, output: EpisodeOutput) -> dict[str, Any]:
-        return with_references(output.row, self.references[output.episode.world])
+    def scored(self, row: Mapping[str, Any]) -> dict[str, Any]:
+        """An episode's row with its world's reference columns (the BARN score)."""
+        return with_references(row, self.references[row["world"]])
 
     def refusal(self, overrides: Mapping[str, Any]) -> Optional[str]:
         """Why the planner refuses ``overrides`` in these worlds (None: it accepts them)."""
@@ -147,8 +148,8 @@ def evaluate_rows(worlds: Worlds, planner: str, overrides: Mapping[str, Any], en
                   label: str) -> list[dict[str, Any]]:
     episodes = worlds.episodes(planner, overrides)
     rows: list = [None] * len(episodes)
-    for index, output in finished_outputs(run_episode, episodes, engine, progress, label):
-        rows[index] = worlds.row(output)
+    for index, row in finished_outputs(episode_row, episodes, engine, progress, label):
+        rows[index] = worlds.scored(row)
     return rows
 
 
@@ -194,10 +195,10 @@ def optimize(study, space: Sequence[Dimension], worlds: Worlds, planner: str, ba
         tasks = [(number, episode) for number, (_, overrides) in batch.items()
                  for episode in worlds.episodes(planner, overrides)]
         rows: dict[int, list] = {number: [] for number in batch}
-        for index, output in finished_outputs(run_episode, [episode for _, episode in tasks], engine, progress,
+        for index, row in finished_outputs(episode_row, [episode for _, episode in tasks], engine, progress,
                                               f"trials {len(completed(study))}+{len(batch)}/{trials}"):
             number = tasks[index][0]
-            rows[number].append(worlds.row(output))
+            rows[number].append(worlds.scored(row))
             if len(rows[number]) == len(worlds.names):
                 _tell(study, batch[number][0], score(rows[number]))
 
@@ -293,8 +294,7 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     parser.add_argument("--param", action="append", type=dimension, default=[], metavar="NAME=LOW:HIGH[:log]",
                         help="a searched parameter (repeat; default: " +
                              ", ".join(f"{d.name}={d.low:g}:{d.high:g}{':log' if d.log else ''}" for d in DEFAULT_SPACE) + ")")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=name_value,
-                        help="a fixed planner override for every trial (YAML value)")
+    add_override_arguments(parser)  # fixed for every trial
     parser.add_argument("--trials", type=int, default=40, help="complete trials the study ends with (default 40)")
     parser.add_argument("--parallel", type=int, default=2, help="trials run at once (default 2)")
     parser.add_argument("--limit", type=int, default=30, help="training worlds (default 30)")
@@ -324,7 +324,7 @@ def run_tune(args: argparse.Namespace, engine: Engine, command: str) -> str:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
     space, progress = args.param or list(DEFAULT_SPACE), not args.no_progress
-    base = {**PLANNER_VALUES.get(args.planner, {}), **dict(args.set)}
+    base = {**PLANNER_VALUES.get(args.planner, {}), **overrides_of(args)}
     training = Worlds(family_sets([args.family], "training", args.limit)[args.family], engine, progress)
     for d in space:  # a misspelt name fails here, with the planner's did-you-mean, before the first trial
         reason = training.refusal({**base, d.name: d.low})
