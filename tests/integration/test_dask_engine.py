@@ -90,3 +90,12 @@ def test_a_scheduler_and_a_worker_on_two_hosts_run_evaluate(tmp_path, hosts):
         with open(tmp_path / name / "results.csv") as table:
             rows[name] = [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in csv.DictReader(table)]
     assert len(rows["local"]) == 2 and rows["remote"] == rows["local"]
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_code_2(tmp_path, capsys):
+    from iapf_bringup.evaluation import evaluate
+
+    code = evaluate.main(["--scenarios", "collision_5_1", "--algorithms", "iapf", "--no-progress",
+                          "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "no Dask scheduler answers there" in err[0], err

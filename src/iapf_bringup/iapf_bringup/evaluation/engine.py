@@ -29,6 +29,8 @@ import subprocess
 import sys
 from typing import Any, Callable, Generator, Iterator, Optional, Sequence
 
+from iapf_common.cli import UsageError
+
 Finished = Generator[tuple[int, Any], None, None]
 Engine = Callable[[Callable[[Any], Any], Sequence[Any]], Finished]
 """``engine(function, tasks)``: a generator of ``(index, function(tasks[index]))`` for every task as it
@@ -36,6 +38,7 @@ finishes; closing it stops what still runs."""
 
 TASK_RETRIES = 2
 """Retries of a task that raised (a worker that died does not count: the scheduler reschedules its tasks)."""
+CONNECT_TIMEOUT_S = 10.0
 
 
 def in_this_process(function: Callable[[Any], Any], tasks: Sequence[Any]) -> Finished:
@@ -53,7 +56,11 @@ def dask_engine(workers: int = 2, scheduler: Optional[str] = None, retries: int 
 
         with contextlib.ExitStack() as stack:
             address = scheduler or stack.enter_context(local_cluster(workers))
-            client = stack.enter_context(Client(address))
+            try:
+                client = stack.enter_context(Client(address, timeout=CONNECT_TIMEOUT_S))
+            except (OSError, TimeoutError) as error:
+                raise UsageError(f"--scheduler {address}: no Dask scheduler answers there within "
+                                 f"{CONNECT_TIMEOUT_S:g} s ({error})") from error
             futures = client.map(function, list(tasks), pure=False, retries=retries)
             index = {future.key: position for position, future in enumerate(futures)}
             try:

@@ -181,7 +181,18 @@ def completed(study) -> list:
 
 def optimize(study, space: Sequence[Dimension], worlds: Worlds, planner: str, base: Mapping[str, Any], trials: int,
              parallel: int, engine: Engine, progress: bool) -> None:
-    """Run trials until the study holds ``trials`` complete ones, ``parallel`` at a time."""
+    """Run trials until the study holds ``trials`` complete ones, ``parallel`` at a time, behind one progress
+    bar over the episodes of every trial."""
+    from tqdm import tqdm
+
+    done = len(completed(study))
+    with tqdm(total=trials * len(worlds.names), initial=min(done, trials) * len(worlds.names), unit="ep",
+              desc="trials", disable=None if progress else True, file=sys.stderr) as bar:
+        _run_trials(study, space, worlds, planner, base, trials, parallel, engine, bar)
+
+
+def _run_trials(study, space: Sequence[Dimension], worlds: Worlds, planner: str, base: Mapping[str, Any],
+                trials: int, parallel: int, engine: Engine, bar) -> None:
     while (remaining := trials - len(completed(study))) > 0:
         batch = {}
         for _ in range(min(parallel, remaining)):
@@ -192,11 +203,12 @@ def optimize(study, space: Sequence[Dimension], worlds: Worlds, planner: str, ba
                 batch[trial.number] = (trial, overrides)
             else:
                 _tell(study, trial, Score(0.0, len(worlds.names), 0, 0), refused=reason)
+                bar.update(len(worlds.names))
         tasks = [(number, episode) for number, (_, overrides) in batch.items()
                  for episode in worlds.episodes(planner, overrides)]
         rows: dict[int, list] = {number: [] for number in batch}
-        for index, row in finished_outputs(episode_row, [episode for _, episode in tasks], engine, progress,
-                                              f"trials {len(completed(study))}+{len(batch)}/{trials}"):
+        for index, row in finished_outputs(episode_row, [episode for _, episode in tasks], engine):
+            bar.update()
             number = tasks[index][0]
             rows[number].append(worlds.scored(row))
             if len(rows[number]) == len(worlds.names):
