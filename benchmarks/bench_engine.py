@@ -1,8 +1,8 @@
 """Episodes per second on the evaluation engines (issue 15), measured in one run, as ratios to the serial loop.
 
-The same episodes (the first EPISODES training worlds of the dense-clutter family, IAPF + guidance, each
-capped at SIM_S sim seconds) run in this process (the serial loop), then on a Dask LocalCluster of 1 and of 2
-worker processes (cluster start-up not counted: it is paid once per run, and printed). Then the engine's
+The same episodes (the first EPISODES training worlds of the dense-clutter family, IAPF + guidance, whole
+episodes) run in this process (the serial loop), then on a Dask LocalCluster of 1 and of 2 worker processes
+(cluster start-up not counted: it is paid once per run, and printed). Then the engine's
 per-task overhead: TRIVIAL_TASKS tasks that do nothing, through a 2-worker cluster, per task.
 Usage: python benchmarks/bench_engine.py
 """
@@ -13,8 +13,7 @@ from iapf_bringup.evaluation.engine import open_engine, parallel_map
 from iapf_bringup.evaluation.harness import Episode, run_episodes
 from iapf_bringup.evaluation.worlds import FAMILIES
 
-EPISODES = 12
-SIM_S = 20.0
+EPISODES = 16
 TRIVIAL_TASKS = 400
 
 
@@ -41,11 +40,11 @@ def overhead_ms_per_task() -> float:
 
 def main() -> None:
     worlds = FAMILIES["dense"].worlds("training", EPISODES)
-    episodes = [Episode(name, "iapf_guided", timeout_s=SIM_S) for name in worlds]
-    print(f"{len(episodes)} episodes (dense training worlds, IAPF + guidance, <= {SIM_S:g} sim s each), "
+    episodes = [Episode(name, "iapf_guided") for name in worlds]
+    print(f"{len(episodes)} episodes (dense training worlds, IAPF + guidance, whole episodes), "
           f"{os.cpu_count()} cores")
     serial, _ = episodes_per_s(1, episodes)
-    print(f"serial loop (this process): {serial:.2f} episodes/s")
+    print(f"serial loop (this process): {serial:.2f} episodes/s ({1.0 / serial:.2f} s per episode)")
     for jobs in (1, 2):
         rate, startup_s = episodes_per_s(jobs, episodes)
         print(f"Dask LocalCluster, {jobs} worker(s): {rate:.2f} episodes/s = {rate / serial:.2f}x the serial loop "

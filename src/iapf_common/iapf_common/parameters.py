@@ -243,6 +243,19 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """ROS-style dotted parameter names to nested YAML mappings, as the params files write them (the inverse
+    of :func:`flatten`)."""
+    tree: dict[str, Any] = {}
+    for name, value in flat.items():
+        *groups, leaf = name.split(".")
+        node = tree
+        for group in groups:
+            node = node.setdefault(group, {})
+        node[leaf] = value
+    return tree
+
+
 def load_ros_params_file(path: str | Path, node_name: Optional[str]) -> dict[str, Any]:
     """Read the ``ros__parameters`` of ``node_name`` (and of the ``/**`` wildcard) from a ROS params file;
     ``node_name`` None reads the wildcard section alone (a robot description).

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from iapf_common.parameters import ParameterError, ParameterSpec, flatten, load_ros_params_file, validate
+from iapf_common.parameters import ParameterError, ParameterSpec, flatten, load_ros_params_file, nest, validate
 
 SPECS = [
     ParameterSpec("rho0_m", 2.0, "influence distance", min_value=0.1, max_value=10.0),
@@ -48,6 +48,7 @@ def test_every_problem_is_listed_at_once():
 
 def test_flatten_gives_ros_dotted_names():
     assert flatten({"a": {"b": 1, "c": {"d": 2}}, "e": 3}) == {"a.b": 1, "a.c.d": 2, "e": 3}
+    assert nest({"a.b": 1, "a.c.d": 2, "e": 3}) == {"a": {"b": 1, "c": {"d": 2}}, "e": 3}
 
 
 def test_load_ros_params_file_reads_node_and_wildcard_sections(tmp_path):

@@ -4,9 +4,9 @@ order behind one progress bar, :func:`finished_outputs` hands them over as they 
 
 The engines (:func:`open_engine`, the tools' ``--jobs`` and ``--scheduler``):
 
-* :func:`in_this_process`: the tasks one after the other (``--jobs 1``, the default);
+* :func:`in_this_process`: the tasks one after the other (``--jobs 1``);
 * :func:`dask_engine` on Dask distributed: an embedded ``LocalCluster`` (:func:`local_cluster`) of ``--jobs N``
-  single-threaded worker processes, or the cluster of a scheduler started elsewhere with ``dask scheduler`` and ``dask worker
+  single-threaded worker processes (the default: one per core), or the cluster of a scheduler started elsewhere with ``dask scheduler`` and ``dask worker
   tcp://HOST:8786`` (``--scheduler tcp://HOST:8786``; its workers need this workspace installed). A task that
   raises is retried (``retries``); a task whose worker died (killed, out of memory) is rescheduled on another
   worker by the scheduler, up to Dask's ``distributed.scheduler.allowed-failures`` (3) times.
@@ -124,9 +124,10 @@ def open_engine(jobs: int = 1, scheduler: Optional[str] = None) -> Iterator[Engi
 
 def add_engine_arguments(parser) -> None:
     """The ``--jobs`` and ``--scheduler`` options (argparse ``parser``); :func:`open_engine` takes them."""
-    parser.add_argument("--jobs", type=int, default=1, metavar="N",
+    parser.add_argument("--jobs", type=int, default=len(os.sched_getaffinity(0)), metavar="N",
                         help="episodes at once: N > 1 starts an embedded Dask LocalCluster of N worker "
-                             "processes (default 1: in this process)")
+                             "processes, 1 runs them in this process (default: one worker per core, here "
+                             "%(default)s)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="run on the Dask cluster of this scheduler (tcp://HOST:8786, started with `dask "
                              "scheduler` and `dask worker`) instead of on this machine")

@@ -41,7 +41,7 @@ from typing import Any, Mapping, Optional, Sequence
 import yaml
 
 from iapf_common.cli import UsageError, run_command, writable_dir
-from iapf_common.parameters import ParameterError, load_ros_params_file
+from iapf_common.parameters import ParameterError, load_ros_params_file, nest
 
 from iapf_bringup.evaluation.engine import (Engine, add_engine_arguments, finished_outputs, in_this_process,
                                             open_engine, parallel_map)
@@ -232,8 +232,8 @@ def best_trial(study):
 
 
 def params_file_text(values: Mapping[str, Any], comment: str) -> str:
-    """A ROS parameter file for the planner node with ``values``."""
-    body = yaml.safe_dump({PLANNER_NODE: {"ros__parameters": dict(values)}}, sort_keys=False)
+    """A ROS parameter file for the planner node with ``values`` (dotted names nested, as in config/)."""
+    body = yaml.safe_dump({PLANNER_NODE: {"ros__parameters": nest(values)}}, sort_keys=False)
     return "".join(f"# {line}\n" for line in comment.splitlines()) + body
 
 
