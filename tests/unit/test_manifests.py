@@ -31,6 +31,7 @@ ROSDEP_KEYS = {
     "pytest": "python3-pytest",
     "pinocchio": "pinocchio",
     "distributed": "python3-distributed",
+    "dask": "python3-dask",
 }
 """Third-party import name -> rosdep key; any other non-stdlib module is a ROS package of the same name."""
 

@@ -100,9 +100,13 @@ def local_cluster(workers: int, start_timeout_s: float = 120.0) -> Iterator[str]
 
 def serve_local_cluster(workers: int) -> None:
     """Run a LocalCluster of ``workers`` single-threaded worker processes, print its scheduler address, and
-    close it when stdin closes (the parent of :func:`local_cluster` is done or gone)."""
+    close it when stdin closes (the parent of :func:`local_cluster` is done or gone). The workers' statistical
+    profiler (for a dashboard we do not run) is off: it samples the episode's stack every 10 ms and cost a
+    worker 30 % of its speed (``benchmarks/bench_engine.py``)."""
+    import dask
     from distributed import LocalCluster
 
+    dask.config.set({"distributed.worker.profile.enabled": False})
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR) as cluster:
         print(cluster.scheduler_address, flush=True)
