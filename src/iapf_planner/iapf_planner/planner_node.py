@@ -13,7 +13,7 @@ otherwise on a timer and at once on each scan. Publishes ``/cmd_vel`` (geometry_
 faults (the messages), rejected inputs, clock jumps, guidance, ``input_stamps``: the stamp of the latest message
 of each input topic the step used, ``cmd``: the step's twist ``[v, omega]``; see the README's "Safety layer").
 With
-``guidance.enabled`` also ``/iapf/grid`` (nav_msgs/OccupancyGrid, transient local, ``grid_publish_period_s``)
+``guidance.enabled`` also ``/iapf/grid`` (nav_msgs/OccupancyGrid, transient local, every ``GRID_PUBLISH_PERIOD_S``, 1 s)
 and ``/iapf/global_path`` (nav_msgs/Path, on every replan); with ``guidance.use_map`` it subscribes ``/map``
 (nav_msgs/OccupancyGrid, transient local, frame ``map``) and seeds the grid with it; see GUIDANCE.md.
 A managed node (:mod:`iapf_common.lifecycle`): it steps and publishes only while active; deactivate publishes
