@@ -150,7 +150,9 @@ def start_launch(scenario, *args, cwd):
 
 
 def test_ctrl_c_stops_the_launch_cleanly_with_exit_code_130(tmp_path, scenarios):
-    process, lines, wait_for = start_launch(scenarios["short"], cwd=tmp_path)
+    # At a quarter of real time the 12 s run takes 48 s of wall time: a test starved by a loaded machine still
+    # signals the launch while it runs, not after the run has ended.
+    process, lines, wait_for = start_launch(scenarios["short"], "--real-time-factor", "0.25", cwd=tmp_path)
     wait_for("the episode starts")
     nodes = psutil.Process(process.pid).children(recursive=True)
     process.send_signal(signal.SIGINT)
