@@ -131,11 +131,17 @@ def node_process(launcher: psutil.Process, module: str) -> psutil.Process:
     raise AssertionError(f"no {module} process")
 
 
+def default_sigint():
+    """In the child: SIGINT raises KeyboardInterrupt, as for a terminal's foreground job, even when the tests run
+    as a background job of a non-interactive shell (which starts them, and so the children, ignoring SIGINT)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_launch(scenario, *args, cwd):
     """launch_graph at twice real time (slow enough to act mid-run) and a way to wait for a line of its output."""
     process = subprocess.Popen([str(BIN / "launch_graph"), "--scenario", scenario, "--no-record", "--no-progress",
                                 "--real-time-factor", "2", *args], cwd=cwd, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
+                               stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     lines = []
 
     def wait_for(text, timeout_s=120):
@@ -166,7 +172,7 @@ def test_ctrl_c_stops_evaluate_and_its_workers_with_one_line_and_exit_code_130(t
     """Ctrl-C in a terminal signals the whole process group: the parent and its workers."""
     process = subprocess.Popen([str(BIN / "evaluate"), "--jobs", "2", "--no-progress", "--out", str(tmp_path / "out")],
                                cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+                               start_new_session=True, preexec_fn=default_sigint)
     evaluate = psutil.Process(process.pid)
     deadline = time.monotonic() + 120
     while len(evaluate.children(recursive=True)) < 2:  # the worker processes are up: episodes are running
