@@ -10,9 +10,7 @@ Usage: python benchmarks/bench_engine.py
 import os
 import time
 
-import contextlib
-
-from iapf_bringup.evaluation.engine import dask_engine, in_this_process, local_cluster, parallel_map
+from iapf_bringup.evaluation.engine import cluster_engine, in_this_process, parallel_map
 from iapf_bringup.evaluation.harness import Episode, run_episodes
 from iapf_bringup.evaluation.worlds import FAMILIES
 
@@ -23,12 +21,6 @@ TRIVIAL_TASKS = 400
 
 def nothing(task: int) -> int:
     return task
-
-
-@contextlib.contextmanager
-def cluster_engine(workers: int):
-    with local_cluster(workers) as address:
-        yield dask_engine(scheduler=address)
 
 
 def episodes_per_s(engine, episodes: list) -> float:

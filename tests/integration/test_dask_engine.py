@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from iapf_bringup.evaluation.engine import dask_engine, finished_outputs, in_this_process
+from iapf_bringup.evaluation.engine import cluster_engine, dask_engine, finished_outputs, in_this_process
 from iapf_bringup.evaluation.harness import Episode, run_episode, run_episodes
 
 pytestmark = pytest.mark.integration
@@ -34,7 +34,8 @@ def serial_rows():
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_the_same_seeds_give_the_same_rows_whatever_the_number_of_workers(serial_rows, workers):
-    rows = [comparable(output.row) for output in run_episodes(EPISODES, dask_engine(workers))]
+    with cluster_engine(workers) as engine:
+        rows = [comparable(output.row) for output in run_episodes(EPISODES, engine)]
     assert rows == serial_rows
 
 
@@ -44,7 +45,7 @@ def test_a_worker_killed_mid_run_loses_no_row(serial_rows):
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with Client(cluster) as client:
             client.wait_for_workers(2)
-            engine = dask_engine(scheduler=cluster.scheduler_address)
+            engine = dask_engine(cluster.scheduler_address)
             rows, killed = [None] * len(EPISODES), None
             for index, output in finished_outputs(run_episode, EPISODES, engine):
                 rows[index] = comparable(output.row)

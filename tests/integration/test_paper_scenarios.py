@@ -14,7 +14,7 @@ Two paper claims do not hold with a unicycle and real sensing, and the tests say
 import numpy as np
 import pytest
 
-from iapf_bringup.evaluation.engine import dask_engine
+from iapf_bringup.evaluation.engine import cluster_engine
 from iapf_bringup.evaluation.evaluate import PAPER_SCENARIOS, load_named, run_all
 from iapf_bringup.headless import load_config
 
@@ -23,7 +23,8 @@ S_M = load_config(load_named(PAPER_SCENARIOS[0]), {"profile": "paper"}).planner[
 
 @pytest.fixture(scope="module")
 def episodes():
-    rows, tracks = run_all(PAPER_SCENARIOS, dask_engine(2), progress=False, planner_overrides={"profile": "paper"})
+    with cluster_engine(2) as engine:
+        rows, tracks = run_all(PAPER_SCENARIOS, engine, progress=False, planner_overrides={"profile": "paper"})
     return {(row["world"], row["planner"]): (row, tracks[(row["world"], row["planner"])]) for row in rows}
 
 

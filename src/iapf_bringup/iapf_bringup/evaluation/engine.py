@@ -27,8 +27,6 @@ import select
 import signal
 import subprocess
 import sys
-import threading
-import time
 from typing import Any, Callable, Generator, Iterator, Optional, Sequence
 
 from iapf_common.cli import UsageError
@@ -41,8 +39,6 @@ finishes; closing it stops what still runs."""
 TASK_RETRIES = 2
 """Retries of a task that raised (a worker that died does not count: the scheduler reschedules its tasks)."""
 CONNECT_TIMEOUT_S = 10.0
-POLL_S = 0.02
-"""How often a waiting engine looks for finished tasks and a Ctrl-C (s)."""
 
 
 def in_this_process(function: Callable[[Any], Any], tasks: Sequence[Any]) -> Finished:
@@ -51,64 +47,31 @@ def in_this_process(function: Callable[[Any], Any], tasks: Sequence[Any]) -> Fin
         yield index, function(task)
 
 
-def dask_engine(workers: int = 2, scheduler: Optional[str] = None, retries: int = TASK_RETRIES) -> Engine:
-    """An :data:`Engine` on Dask distributed: the cluster at ``scheduler`` (``tcp://host:port``) or, without
-    one, a :func:`local_cluster` of ``workers`` single-threaded worker processes for each batch."""
+def dask_engine(scheduler: str, retries: int = TASK_RETRIES) -> Engine:
+    """An :data:`Engine` on the Dask cluster whose scheduler is at ``scheduler`` (``tcp://host:port``)."""
 
     def run(function: Callable[[Any], Any], tasks: Sequence[Any]) -> Finished:
         from distributed import Client, as_completed
 
-        with contextlib.ExitStack() as stack:
-            interrupted = stack.enter_context(_deferred_interrupt())
-            address = scheduler or stack.enter_context(local_cluster(workers, interrupted))
-            try:
-                client = stack.enter_context(Client(address, timeout=CONNECT_TIMEOUT_S))
-            except (OSError, TimeoutError) as error:
-                raise UsageError(f"--scheduler {address}: no Dask scheduler answers there within "
-                                 f"{CONNECT_TIMEOUT_S:g} s ({error})") from error
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError) as error:
+            raise UsageError(f"--scheduler {scheduler}: no Dask scheduler answers there within "
+                             f"{CONNECT_TIMEOUT_S:g} s ({error})") from error
+        with client:
             futures = client.map(function, list(tasks), pure=False, retries=retries)
             index = {future.key: position for position, future in enumerate(futures)}
-            pending = as_completed(futures)
             try:
-                while not pending.is_empty():
-                    for future in pending.next_batch(block=False):
-                        yield index[future.key], future.result()
-                    interrupted.raise_if_set()
-                    interrupted.wait(POLL_S)
+                for future in as_completed(futures):
+                    yield index[future.key], future.result()
             finally:
                 client.cancel(futures)
 
     return run
 
 
-class Interrupt(threading.Event):
-    """A Ctrl-C held back until a point where stopping leaves nothing half done (:func:`_deferred_interrupt`)."""
-
-    def raise_if_set(self) -> None:
-        if self.is_set():
-            raise KeyboardInterrupt
-
-
 @contextlib.contextmanager
-def _deferred_interrupt() -> Iterator[Interrupt]:
-    """SIGINT only sets the yielded :class:`Interrupt` while inside (in the main thread; elsewhere it is never
-    set): a KeyboardInterrupt raised in the middle of Dask's client, its event loop or the cluster's start-up
-    can leave threads and processes behind that keep the tool from exiting. The engine raises it itself,
-    between results, and then closes the client and the cluster in order."""
-    interrupt = Interrupt()
-    if threading.current_thread() is not threading.main_thread():
-        yield interrupt
-        return
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupt.set())
-    try:
-        yield interrupt
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-@contextlib.contextmanager
-def local_cluster(workers: int, interrupt: Optional[Interrupt] = None,
-                  start_timeout_s: float = 120.0) -> Iterator[str]:
+def local_cluster(workers: int, start_timeout_s: float = 120.0) -> Iterator[str]:
     """A Dask ``LocalCluster`` of ``workers`` worker processes, its scheduler address yielded, shut down on exit.
 
     It runs in a process of its own session (:func:`serve_local_cluster`), so a terminal's Ctrl-C, which goes
@@ -118,11 +81,7 @@ def local_cluster(workers: int, interrupt: Optional[Interrupt] = None,
     server = subprocess.Popen([sys.executable, "-m", __name__, str(workers)], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        deadline, ready = time.monotonic() + start_timeout_s, []
-        while not ready and time.monotonic() < deadline:
-            if interrupt is not None:
-                interrupt.raise_if_set()
-            ready = select.select([server.stdout], [], [], POLL_S)[0]
+        ready = select.select([server.stdout], [], [], start_timeout_s)[0]
         address = server.stdout.readline().strip() if ready else ""
         if not address.startswith("tcp://"):
             raise RuntimeError(f"the local Dask cluster did not start within {start_timeout_s} s "
@@ -135,6 +94,14 @@ def local_cluster(workers: int, interrupt: Optional[Interrupt] = None,
         except subprocess.TimeoutExpired:
             os.killpg(server.pid, signal.SIGKILL)
             server.wait()
+
+
+@contextlib.contextmanager
+def cluster_engine(workers: int) -> Iterator[Engine]:
+    """A :func:`dask_engine` on a :func:`local_cluster` of ``workers`` (one worker too: a Dask run, not this
+    process), for as long as the context lasts."""
+    with local_cluster(workers) as address:
+        yield dask_engine(address)
 
 
 def serve_local_cluster(workers: int) -> None:
@@ -157,12 +124,12 @@ def open_engine(jobs: int = 1, scheduler: Optional[str] = None) -> Iterator[Engi
     """The engine of the tools' options for a whole run: the cluster at ``scheduler``, else ``jobs`` workers of
     one :func:`local_cluster` started here and shut down on exit (``jobs`` 1: this process)."""
     if scheduler is not None:
-        yield dask_engine(scheduler=scheduler)
+        yield dask_engine(scheduler)
     elif jobs <= 1:
         yield in_this_process
     else:
-        with local_cluster(jobs) as address:
-            yield dask_engine(scheduler=address)
+        with cluster_engine(jobs) as engine:
+            yield engine
 
 
 def add_engine_arguments(parser) -> None:

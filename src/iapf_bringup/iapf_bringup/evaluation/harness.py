@@ -177,14 +177,14 @@ class EpisodeLog:
             try:
                 record = json.loads(line)
                 episode = Episode(**record["episode"])
-                track = Track(*(np.array(record["track"][name], dtype=float) for name in ("poses", "goals_xy", "times_s")))
+                track = Track(**{name: np.array(values, dtype=float) for name, values in record["track"].items()})
             except (json.JSONDecodeError, KeyError, TypeError):
                 continue
             outputs[self.key(episode)] = EpisodeOutput(episode, record["row"], track)
         return outputs
 
     def append(self, output: EpisodeOutput) -> None:
-        track = {name: getattr(output.track, name).tolist() for name in ("poses", "goals_xy", "times_s")}
+        track = {name: values.tolist() for name, values in dataclasses.asdict(output.track).items()}
         record = {"episode": dataclasses.asdict(output.episode), "row": output.row, "track": track}
         with self.path.open("ab+") as log:
             torn = log.tell() > 0 and log.seek(-1, 2) >= 0 and log.read(1) != b"\n"
