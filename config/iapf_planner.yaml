@@ -213,9 +213,9 @@ iapf_planner:
     # never stops in a moving obstacle's lane (evasion.py).
     # Profile 'paper': false.
     # evasion_enabled: true
-    # Evasion: top speed of the evasion's motion primitives (at most robot.max_speed_mps). Up to the platform's top
-    # speed it escapes walkers faster than the cruise speed, but its rollouts check static obstacles only on their
-    # first arc (README 'Moving obstacles': measured both ways). [min 0.01, max 20] Derived: robot_speed_mps.
+    # Evasion: top speed of the evasion's motion primitives, at most robot.max_speed_mps: an evasion is a safety
+    # manoeuvre, and a robot held to its cruise speed cannot leave the lane of a faster walker (README 'Moving
+    # obstacles'). [min 0.01, max 20] Derived: robot.max_speed_mps.
     # evasion_max_speed_mps: 1.0
     # Evasion: prediction horizon of the time to collision. [min 0.2, max 20]
     evasion_horizon_s: 5.0

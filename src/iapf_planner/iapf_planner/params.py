@@ -292,12 +292,12 @@ class PlannerParams:
                                       "(tracked or Tag1 scan points moving on at their velocity) within "
                                       "evasion_horizon_s, take the closest twist of the dynamic window that does "
                                       "not, so the robot never stops in a moving obstacle's lane (evasion.py).")
-    evasion_max_speed_mps: float = parameter(0.2, "Evasion: top speed of the evasion's motion primitives (at "
-                                             "most robot.max_speed_mps). Up to the platform's top speed it "
-                                             "escapes walkers faster than the cruise speed, but its rollouts "
-                                             "check static obstacles only on their first arc (README 'Moving "
-                                             "obstacles': measured both ways).", min_value=0.01,
-                                             max_value=20.0, unit="m/s", derived=same_as("robot_speed_mps"))
+    evasion_max_speed_mps: float = parameter(0.2, "Evasion: top speed of the evasion's motion primitives, at "
+                                             "most robot.max_speed_mps: an evasion is a safety manoeuvre, and a "
+                                             "robot held to its cruise speed cannot leave the lane of a faster "
+                                             "walker (README 'Moving obstacles').", min_value=0.01,
+                                             max_value=20.0, unit="m/s",
+                                             derived=same_as(ROBOT_PREFIX + "max_speed_mps"))
     evasion_horizon_s: float = parameter(5.0, "Evasion: prediction horizon of the time to collision.",
                                          min_value=0.2, max_value=20.0, unit="s")
     evasion_margin_m: float = parameter(0.2, "Evasion: clearance kept from a moving obstacle's predicted "

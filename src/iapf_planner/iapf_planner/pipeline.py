@@ -188,7 +188,8 @@ class NavigationPipeline:
                                        p.max_linear_accel_mps2, p.max_linear_decel_mps2, p.max_turn_rate_radps,
                                        p.max_angular_accel_radps2, p.evasion_horizon_s,
                                        velocity_uncertainty_mps=p.evasion_velocity_uncertainty_mps,
-                                       heading_gain=p.heading_gain, step_s=p.control_period_s)
+                                       heading_gain=p.heading_gain, step_s=p.control_period_s,
+                                       static_radius_m=p.robot_radius_m + p.stop_zone_margin_m)
                          if p.evasion_enabled else None)
 
     def reconfigure(self, params: PlannerParams) -> None:
@@ -408,30 +409,29 @@ class NavigationPipeline:
     def _monitor(self, v_mps: float, omega_radps: float) -> tuple[float, float, str]:
         if not self.params.collision_monitor_enabled:
             return v_mps, omega_radps, "disabled"
-        static_base = self.monitor_points_base()
-        v_mps, omega_radps, zone = limit_twist(v_mps, omega_radps, static_base, self._zones)
+        v_mps, omega_radps, zone = limit_twist(v_mps, omega_radps, self.monitor_points_base(), self._zones)
         if self._evasion is not None:
-            moving_base, velocity_base = self.moving_points_base()
             v_mps, omega_radps, evaded = evasive_twist(
-                v_mps, omega_radps, *self._last_twist, moving_base, velocity_base, static_base, self._evasion,
+                v_mps, omega_radps, *self._last_twist, *self.obstacle_points_base(), self._evasion,
                 self.params.robot.max_decel_mps2, self.params.stopping_reaction_time_s)
             zone = EVADE if evaded else zone
         return v_mps, omega_radps, zone
 
-    def moving_points_base(self) -> tuple[np.ndarray, np.ndarray]:
+    def obstacle_points_base(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scan points moving faster than ``evasion_moving_speed_mps`` and their velocities, predicted to
-        now and expressed in the current base_link (empty before a pose estimate)."""
+        now, and the other (static) points, all in the current base_link; no moving point before a pose estimate
+        (and then no static one either)."""
         speed = np.hypot(*self._points_velocity_xy.T) if len(self._points_velocity_xy) else np.zeros(0)
         moving = speed > self.params.evasion_moving_speed_mps
         if not self.pose.ready or not moving.any() or self._times["scan"] is None:
-            return np.zeros((0, 2)), np.zeros((0, 2))
+            return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2))
         estimate = self.pose.estimate()
         pose = (*estimate.xy, estimate.yaw_rad)
         age_s = max(0.0, self._last_step_t_s - self._times["scan"]) if self._last_step_t_s is not None else 0.0
         velocity = self._points_velocity_xy[moving]
         points = points_in_frame(pose, self._points_xy[moving] + velocity * age_s)
         c, s = math.cos(estimate.yaw_rad), math.sin(estimate.yaw_rad)
-        return points, velocity @ np.array([[c, -s], [s, c]])
+        return points, velocity @ np.array([[c, -s], [s, c]]), points_in_frame(pose, self._points_xy[~moving])
 
     def _hold(self, faults: tuple[Fault, ...], robot_xy, status: str,
               failure: GoalFailure | None = None) -> PipelineResult:

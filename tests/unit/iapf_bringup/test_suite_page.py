@@ -39,3 +39,19 @@ def test_longest_no_approach_is_the_longest_wait_for_a_half_metre_approach_to_a_
     moving = SimpleNamespace(times_s=times_s, poses=np.zeros((len(times_s), 3)),
                              goal_positions=np.column_stack([10.0 + 0.2 * times_s, np.zeros_like(times_s)]))
     assert longest_no_approach_s(moving, 0.5) <= 2.5 + 1e-9  # a goal that moves on restarts the wait
+
+
+def test_figures_drawn_in_the_docs_dir_itself_are_kept(tmp_path):
+    """``--out`` = ``--docs-dir``: the plots are already in ``img/`` (copying a file onto itself raised
+    shutil.SameFileError after every episode had run, and no page was written)."""
+    from iapf_bringup.evaluation.pages import copy_figures
+    images = tmp_path / "img"
+    images.mkdir()
+    (images / "suite_scores.png").write_bytes(b"png")
+    copy_figures(["suite_scores.png"], images, tmp_path)
+    assert (images / "suite_scores.png").read_bytes() == b"png"
+    elsewhere = tmp_path / "out"
+    elsewhere.mkdir()
+    (elsewhere / "suite_scores.png").write_bytes(b"new")
+    copy_figures(["suite_scores.png"], elsewhere, tmp_path)
+    assert (images / "suite_scores.png").read_bytes() == b"new"

@@ -49,36 +49,61 @@ def test_a_safe_command_is_kept():
                          0.3) == (0.4, 0.1, False)
 
 
-def closed_loop(center, velocity, steps=80, dt_s=0.1, limits=LIMITS):
-    """The robot commanded to drive +x at 0.5 m/s, the evasion between command and unicycle; the walker moves on.
-    Returns the smallest clearance between the body (0.5 m) and the walker (0.3 m)."""
+def closed_loop(center, velocity, steps=80, dt_s=0.1, limits=LIMITS, command=(0.5, 0.0), wall_xy=np.zeros((0, 2))):
+    """The robot commanded to drive ``command`` (default +x at 0.5 m/s), the evasion between command and unicycle;
+    the walker moves on, static points ``wall_xy`` (world frame) stay. Returns the smallest clearance between the
+    body (0.5 m) and the walker (0.3 m), and the smallest clearance between the body and a static point."""
     x = np.zeros(3)
     v = omega = 0.0
     walker_xy, walker_velocity = np.asarray(center, float), np.asarray(velocity, float)
-    nearest = math.inf
+    nearest = nearest_static = math.inf
     for k in range(steps):
         c, s = math.cos(x[2]), math.sin(x[2])
         to_base = np.array([[c, -s], [s, c]])
         points, point_velocity = walker(walker_xy, walker_velocity)
         points_base = (points - x[:2]) @ to_base
-        v, omega, _ = evasive_twist(0.5, 0.0, v, omega, points_base, point_velocity @ to_base, np.zeros((0, 2)),
+        v, omega, _ = evasive_twist(*command, v, omega, points_base, point_velocity @ to_base, (wall_xy - x[:2]) @ to_base,
                                     limits, 1.0, 0.3)
         x = x + dt_s * np.array([v * c, v * s, omega])
         walker_xy = walker_xy + dt_s * walker_velocity
         nearest = min(nearest, float(np.hypot(*(walker_xy - x[:2]))) - 0.8)
-    return nearest
+        if len(wall_xy):
+            nearest_static = min(nearest_static, float(np.min(np.hypot(*(wall_xy - x[:2]).T))) - 0.5)
+    return nearest, nearest_static
 
 
 @pytest.mark.parametrize("center, velocity", [((-3.0, 0.0), (0.9, 0.0)),      # overtaking from behind
                                               ((5.0, 0.0), (-0.5, 0.0)),      # head-on
                                               ((3.0, -3.0), (0.0, 0.6))])     # crossing at right angles
 def test_the_evasion_keeps_the_body_clear_of_a_walker(center, velocity):
-    assert closed_loop(center, velocity) > 0.0
+    assert closed_loop(center, velocity)[0] > 0.0
 
 
 def test_an_evasion_at_the_platforms_top_speed_escapes_a_walker_the_cruise_speed_cannot():
     """Cruising at 0.5 m/s, a walker at 1.2 m/s 2 m behind: primitives capped at the cruise speed are caught,
     primitives up to the platform's 1 m/s (``evasion_max_speed_mps``) leave its lane in time."""
     center, velocity = (-2.0, 0.0), (1.2, 0.0)
-    assert closed_loop(center, velocity) < 0.0
-    assert closed_loop(center, velocity, limits=dataclasses.replace(LIMITS, max_speed_mps=1.0)) > 0.1
+    assert closed_loop(center, velocity)[0] < 0.0
+    assert closed_loop(center, velocity, limits=dataclasses.replace(LIMITS, max_speed_mps=1.0))[0] > 0.1
+
+
+def wall_points(start_xy, end_xy, count=101):
+    return np.linspace(start_xy, end_xy, count)
+
+
+@pytest.mark.parametrize("wall, center, velocity", [
+    (wall_points((-4.0, -1.2), (6.0, -1.2)), (-3.0, 0.0), (1.2, 0.0)),     # wall on the right, walker from behind
+    (wall_points((-4.0, 1.5), (6.0, 1.5)), (-3.0, 0.0), (0.9, 0.0)),       # wall on the left, walker from behind
+    (wall_points((-4.0, -1.2), (6.0, -1.2)), (4.0, 0.0), (-0.9, 0.0)),     # wall on the right, head-on walker
+    (np.vstack([wall_points((-4.0, 1.2), (6.0, 1.2)), wall_points((1.7, -3.0), (1.7, 3.0), 61)]),
+     (-3.0, 0.0), (0.9, 0.0)),                                              # a corner ahead and left, from behind
+    (wall_points((1.2, -5.0), (1.2, 5.0)), (0.0, -3.0), (0.0, 0.7))])      # wall ahead, walker from the right
+def test_an_evasion_at_top_speed_does_not_flee_into_a_wall(wall, center, velocity):
+    """Held (command: stand still) near a wall in a walker's lane, with primitives up to 1 m/s. Primitives
+    rolled out against the walker alone, the static points only capping their speed along the first arc, pick
+    an escape that runs into the wall beyond that arc, stall there and are hit (each of these cases, measured
+    before the static points entered the rollouts); rolled out against the wall too, the escape leaves the lane
+    on the open side."""
+    limits = dataclasses.replace(LIMITS, max_speed_mps=1.0, static_radius_m=0.6)
+    to_walker, to_wall = closed_loop(center, velocity, command=(0.0, 0.0), limits=limits, wall_xy=wall)
+    assert to_walker > 0.1 and to_wall > 0.1

@@ -23,9 +23,12 @@ SUITE_FIGURE_WORLDS = ("u_trap_5_3", "corridor_0", "crowd_0", "trap_c_1", "maze_
 
 
 def copy_figures(file_names: Sequence[str], from_dir: Path, docs_dir: Path) -> None:
-    """``from_dir/<file>`` to ``docs_dir/img/<file>`` for each of ``file_names``."""
+    """``from_dir/<file>`` to ``docs_dir/img/<file>`` for each of ``file_names`` (nothing to copy when the plots
+    were drawn there: ``--out`` the same as ``--docs-dir``)."""
     images = docs_dir / "img"
     images.mkdir(parents=True, exist_ok=True)
+    if images.resolve() == Path(from_dir).resolve():
+        return
     for file_name in file_names:
         shutil.copyfile(from_dir / file_name, images / file_name)
 

@@ -22,13 +22,22 @@ the side: a robot that stops in a pedestrian's lane is hit. This is a velocity o
   one that comes least deep into the predicted obstacle over the horizon (largest minimum clearance) is taken:
   colliding last would favour running ahead of a faster walker. Its first twist is the command
   (:func:`evasive_twist`). Stopping is a primitive like any other, so the robot stops only where stopping is
-  safe. Static obstacles keep their stopping bound (a primitive's speed is capped by it along its first arc).
+  safe;
+* static obstacles (the scan points that do not move) enter twice: a primitive's speed is capped by the stopping
+  bound along its first arc, and its rollout must also keep the disc of ``static_radius_m`` (body + the stop
+  zone's margin) clear of them for the whole horizon. The first alone lets an escape at the platform's top
+  speed pass when its first arc is free and its straight continuation runs into a wall: the robot then turned
+  toward the wall, was capped, chose again, and dithered in the lane (``arena_variant_09``, hit from behind; and
+  the unit tests' walls). The planner's own command is rolled out against the moving points only: near static
+  obstacles the planner and the stopping bound answer for it, so the evasion takes over only for a moving
+  obstacle.
 """
 from __future__ import annotations
 
 import functools
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numba
 import numpy as np
@@ -40,7 +49,8 @@ from iapf_planner.safety.collision_monitor import free_distance_on_arc, stopping
 class EvasionLimits:
     """The robot's disc (body + margin, m), its limits and heading gain, the prediction horizon and step (s),
     and the primitives (``speed_count`` speeds from ``-backup_ratio * max_speed`` to ``max_speed``,
-    ``turn_count`` heading changes in [-pi, pi])."""
+    ``turn_count`` heading changes in [-pi, pi]). ``static_radius_m`` is the disc kept from static points
+    (default ``radius_m``)."""
 
     radius_m: float
     max_speed_mps: float
@@ -56,6 +66,11 @@ class EvasionLimits:
     turn_count: int = 13
     backup_ratio: float = 0.5
     commitment: float = 0.5
+    static_radius_m: Optional[float] = None
+
+    @property
+    def static_contact_m(self) -> float:
+        return self.radius_m if self.static_radius_m is None else self.static_radius_m
 
     def primitives(self) -> np.ndarray:
         """The (K, 2) primitives ``(speed m/s, heading change rad)``, stopping included (a new array: callers
@@ -79,29 +94,43 @@ def _clamp(value: float, limit: float) -> float:
     return min(max(value, -limit), limit)
 
 
-def _rollout_arguments(primitives, v_mps, omega_radps, points_base, velocity_base, limits: EvasionLimits) -> tuple:
-    """The rollout kernels' arguments: contiguous float arrays and the limits as numbers."""
-    return (np.ascontiguousarray(primitives, dtype=float), float(v_mps), float(omega_radps),
-            np.ascontiguousarray(points_base, dtype=float).reshape(-1, 2),
-            np.ascontiguousarray(velocity_base, dtype=float).reshape(-1, 2),
-            limits.radius_m, limits.velocity_uncertainty_mps, limits.max_accel_mps2, limits.max_decel_mps2,
-            limits.max_turn_rate_radps, limits.max_angular_accel_radps2, limits.heading_gain, limits.horizon_s,
-            limits.step_s)
+_NO_POINTS = np.zeros((0, 2))
+
+
+def _rollout_arguments(primitives, v_mps, omega_radps, points_base, velocity_base, still_points_base,
+                       limits: EvasionLimits) -> tuple:
+    """The rollout kernels' arguments: contiguous float arrays (the moving points, then the still ones at zero
+    velocity and zero growth; each point's contact distance) and the limits as numbers."""
+    moving = np.asarray(points_base, dtype=float).reshape(-1, 2)
+    still = np.asarray(still_points_base, dtype=float).reshape(-1, 2)
+    points = np.ascontiguousarray(np.vstack([moving, still]))
+    velocity = np.ascontiguousarray(np.vstack([np.asarray(velocity_base, dtype=float).reshape(-1, 2),
+                                               np.zeros_like(still)]))
+    radius = np.concatenate([np.full(len(moving), limits.radius_m), np.full(len(still), limits.static_contact_m)])
+    growth = np.concatenate([np.full(len(moving), limits.velocity_uncertainty_mps), np.zeros(len(still))])
+    return (np.ascontiguousarray(primitives, dtype=float), float(v_mps), float(omega_radps), points, velocity,
+            radius, growth, limits.max_accel_mps2, limits.max_decel_mps2, limits.max_turn_rate_radps,
+            limits.max_angular_accel_radps2, limits.heading_gain, limits.horizon_s, limits.step_s)
 
 
 def times_to_collision(primitives: np.ndarray, v_mps: float, omega_radps: float, points_base: np.ndarray,
-                       velocity_base: np.ndarray, limits: EvasionLimits) -> tuple[np.ndarray, np.ndarray]:
+                       velocity_base: np.ndarray, limits: EvasionLimits,
+                       still_points_base: np.ndarray = _NO_POINTS) -> tuple[np.ndarray, np.ndarray]:
     """Time (s) until the robot, following each primitive (K, 2) from its current twist, first touches a
-    moving point (M, 2) moving at its velocity (M, 2), both in the current base_link (``inf`` beyond the
-    horizon), and its smallest clearance (m, negative inside) from the grown disc over the horizon."""
+    moving point (M, 2) moving at its velocity (M, 2) or a still point (S, 2), all in the current base_link
+    (``inf`` beyond the horizon), and its smallest clearance (m, negative inside) from the grown discs over the
+    horizon."""
     return _times_to_collision(*_rollout_arguments(primitives, v_mps, omega_radps, points_base, velocity_base,
-                                                   limits))
+                                                   still_points_base, limits))
 
 
 def first_contacts(primitives: np.ndarray, v_mps: float, omega_radps: float, points_base: np.ndarray,
-                   velocity_base: np.ndarray, limits: EvasionLimits) -> np.ndarray:
-    """The times to collision of :func:`times_to_collision` alone, each rollout ending at its first contact."""
-    return _first_contacts(*_rollout_arguments(primitives, v_mps, omega_radps, points_base, velocity_base, limits))
+                   velocity_base: np.ndarray, limits: EvasionLimits, still_points_base: np.ndarray = _NO_POINTS,
+                   until_free: bool = False) -> np.ndarray:
+    """The times to collision of :func:`times_to_collision` alone, each rollout ending at its first contact;
+    ``until_free``: the primitives after the first collision-free one are not rolled out (NaN)."""
+    return _first_contacts(*_rollout_arguments(primitives, v_mps, omega_radps, points_base, velocity_base,
+                                               still_points_base, limits), until_free)
 
 
 @numba.njit(cache=True)
@@ -127,15 +156,15 @@ def _squared_distance(points, velocity, j, t, x, y):
 
 @numba.njit(cache=True)
 def _first_contacts(primitives, v0, w0, points, velocity, radius, growth, accel, decel, turn_rate, angular_accel,
-                    heading_gain, horizon, step):
+                    heading_gain, horizon, step, until_free):
     """:func:`_times_to_collision`'s times, with conservative advancement: per step the gap to a point shrinks by
-    at most ``(top robot speed of the primitive + point speed + growth) * step``, so a point at gap ``g`` is
+    at most ``(top robot speed of the primitive + point speed + its growth) * step``, so a point at gap ``g`` is
     not looked at again for ``g`` over that many steps (a lower bound, so the same contacts are found)."""
     result = np.full(len(primitives), np.inf)
     steps = int(math.ceil(horizon / step - 1e-9))
     point_speed = np.empty(len(points))
     for j in range(len(points)):
-        point_speed[j] = math.hypot(velocity[j, 0], velocity[j, 1])
+        point_speed[j] = math.hypot(velocity[j, 0], velocity[j, 1]) + growth[j]
     next_look = np.empty(len(points), dtype=np.int64)
     for k in range(len(primitives)):
         target_v, target_yaw = primitives[k, 0], primitives[k, 1]
@@ -147,40 +176,56 @@ def _first_contacts(primitives, v0, w0, points, velocity, radius, growth, accel,
             v, w, x, y, yaw = _advance(target_v, target_yaw, v, w, x, y, yaw, accel, decel, turn_rate,
                                        angular_accel, heading_gain, step)
             t = n * step
-            reach = radius + growth * t
             for j in range(len(points)):
                 if next_look[j] > n:
                     continue
-                gap = math.sqrt(_squared_distance(points, velocity, j, t, x, y)) - reach
+                gap = math.sqrt(_squared_distance(points, velocity, j, t, x, y)) - (radius[j] + growth[j] * t)
                 if gap < 0.0:
                     result[k] = t
                     break
-                next_look[j] = n + max(1, int(0.999 * gap / ((top_speed + point_speed[j] + growth) * step)))
+                closing_m = (top_speed + point_speed[j]) * step
+                next_look[j] = n + max(1, int(0.999 * gap / closing_m)) if closing_m > 0.0 else steps + 1
             if result[k] < np.inf:
                 break
+        if until_free and result[k] == np.inf:
+            result[k + 1:] = np.nan
+            break
     return result
 
 
 @numba.njit(cache=True)
 def _times_to_collision(primitives, v0, w0, points, velocity, radius, growth, accel, decel, turn_rate,
                         angular_accel, heading_gain, horizon, step):
+    """Each primitive's first contact and smallest gap over the horizon, with the bound of
+    :func:`_first_contacts` against the smallest gap found so far: a point at gap ``g`` cannot come below the
+    running minimum ``m`` for ``(g - m)`` over its closing distance per step, so it is not looked at again
+    before (the minimum only falls, and the first contact is the first step the minimum is negative)."""
     result = np.full(len(primitives), np.inf)
     clearance = np.full(len(primitives), np.inf)
     steps = int(math.ceil(horizon / step - 1e-9))
+    point_speed = np.empty(len(points))
+    for j in range(len(points)):
+        point_speed[j] = math.hypot(velocity[j, 0], velocity[j, 1]) + growth[j]
+    next_look = np.empty(len(points), dtype=np.int64)
     for k in range(len(primitives)):
         target_v, target_yaw = primitives[k, 0], primitives[k, 1]
+        top_speed = max(abs(v0), abs(target_v))
         x = y = yaw = 0.0
         v, w = v0, w0
+        next_look[:] = 1
         for n in range(1, steps + 1):
             v, w, x, y, yaw = _advance(target_v, target_yaw, v, w, x, y, yaw, accel, decel, turn_rate,
                                        angular_accel, heading_gain, step)
             t = n * step
-            nearest_sq = np.inf
             for j in range(len(points)):
-                nearest_sq = min(nearest_sq, _squared_distance(points, velocity, j, t, x, y))
-            gap = math.sqrt(nearest_sq) - (radius + growth * t)
-            clearance[k] = min(clearance[k], gap)
-            if gap < 0.0 and result[k] == np.inf:
+                if next_look[j] > n:
+                    continue
+                gap = math.sqrt(_squared_distance(points, velocity, j, t, x, y)) - (radius[j] + growth[j] * t)
+                clearance[k] = min(clearance[k], gap)
+                closing_m = (top_speed + point_speed[j]) * step
+                next_look[j] = (n + max(1, int(0.999 * (gap - clearance[k]) / closing_m)) if closing_m > 0.0
+                                else steps + 1)
+            if clearance[k] < 0.0 and result[k] == np.inf:
                 result[k] = t
     return result, clearance
 
@@ -195,25 +240,29 @@ def evasive_twist(v_cmd_mps: float, omega_cmd_radps: float, v_mps: float, omega_
                   limits: EvasionLimits, decel_mps2: float, reaction_time_s: float) -> tuple[float, float, bool]:
     """The commanded twist when it does not collide with a moving point within the horizon, else the first
     twist of the best primitive (module docstring); ``True`` when it evaded. ``(v_mps, omega_radps)`` is the
-    robot's twist now (the previous command)."""
+    robot's twist now (the previous command). The evasive primitives are capped by the stopping bound against
+    every point where it is now (a tracker's velocity on a static cluster can be wrong: in clutter, occlusion
+    moves a cluster's centroid) and rolled out against the static points too; the command only against the
+    moving ones (the planner and the stopping bound answer for it near static obstacles)."""
     if len(moving_points_base) == 0:
         return v_cmd_mps, omega_cmd_radps, False
     command = _command_primitive(v_cmd_mps, omega_cmd_radps, limits)
-    primitives = np.vstack([command, _primitive_table(limits)])
-    _cap_speeds(primitives[1:], *_nearest_first(static_points_base), limits.radius_m, limits.heading_gain,
-                limits.max_turn_rate_radps,
-                decel_mps2, reaction_time_s)
-    rollout = (primitives, v_mps, omega_radps, moving_points_base, moving_velocity_base, limits)
-    free = np.isinf(first_contacts(*rollout))
-    if free.any():
-        previous = _command_primitive(v_mps, omega_radps, limits)
-        cost = _distance(limits, primitives, command) + limits.commitment * _distance(limits, primitives, previous)
-        best = int(np.argmin(np.where(free, cost, np.inf)))
-    else:
-        best = int(np.argmax(times_to_collision(*rollout)[1]))
-    if best == 0:
+    if np.isinf(first_contacts(command[None], v_mps, omega_radps, moving_points_base, moving_velocity_base,
+                               limits)[0]):
         return v_cmd_mps, omega_cmd_radps, False
-    return (*limits.first_twist(primitives[best]), True)
+    primitives = _primitive_table(limits).copy()
+    _cap_speeds(primitives, *_nearest_first(np.vstack([static_points_base, moving_points_base])), limits.radius_m,
+                limits.heading_gain, limits.max_turn_rate_radps, decel_mps2, reaction_time_s)
+    rollout = (primitives, v_mps, omega_radps, moving_points_base, moving_velocity_base, limits, static_points_base)
+    previous = _command_primitive(v_mps, omega_radps, limits)
+    cost = _distance(limits, primitives, command) + limits.commitment * _distance(limits, primitives, previous)
+    cheapest_first = np.argsort(cost, kind="stable")   # the first free one of these is the cheapest free one
+    free = np.flatnonzero(np.isinf(first_contacts(primitives[cheapest_first], *rollout[1:], until_free=True)))
+    if len(free):
+        return (*limits.first_twist(primitives[cheapest_first[free[0]]]), True)
+    candidates = np.vstack([command, primitives])
+    clearance_m = times_to_collision(candidates, *rollout[1:])[1]
+    return (*limits.first_twist(candidates[int(np.argmax(clearance_m))]), True)
 
 
 def _nearest_first(points_base) -> tuple[np.ndarray, np.ndarray]:
