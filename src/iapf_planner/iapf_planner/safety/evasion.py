@@ -155,6 +155,25 @@ def _squared_distance(points, velocity, j, t, x, y):
 
 
 @numba.njit(cache=True)
+def _closing_speeds(velocity, growth):
+    """Per point, how fast (m/s) its gap to the robot can shrink apart from the robot's own speed: its speed plus
+    the growth of its disc."""
+    speeds = np.empty(len(velocity))
+    for j in range(len(velocity)):
+        speeds[j] = math.hypot(velocity[j, 0], velocity[j, 1]) + growth[j]
+    return speeds
+
+
+@numba.njit(cache=True)
+def _next_look(n, margin_m, closing_m, steps):
+    """The next step at which a point ``margin_m`` above the threshold that matters must be looked at again, its
+    gap shrinking by at most ``closing_m`` per step (never, beyond ``steps``, when it cannot shrink)."""
+    if closing_m <= 0.0:
+        return steps + 1
+    return n + max(1, int(0.999 * margin_m / closing_m))
+
+
+@numba.njit(cache=True)
 def _first_contacts(primitives, v0, w0, points, velocity, radius, growth, accel, decel, turn_rate, angular_accel,
                     heading_gain, horizon, step, until_free):
     """:func:`_times_to_collision`'s times, with conservative advancement: per step the gap to a point shrinks by
@@ -162,9 +181,7 @@ def _first_contacts(primitives, v0, w0, points, velocity, radius, growth, accel,
     not looked at again for ``g`` over that many steps (a lower bound, so the same contacts are found)."""
     result = np.full(len(primitives), np.inf)
     steps = int(math.ceil(horizon / step - 1e-9))
-    point_speed = np.empty(len(points))
-    for j in range(len(points)):
-        point_speed[j] = math.hypot(velocity[j, 0], velocity[j, 1]) + growth[j]
+    point_speed = _closing_speeds(velocity, growth)
     next_look = np.empty(len(points), dtype=np.int64)
     for k in range(len(primitives)):
         target_v, target_yaw = primitives[k, 0], primitives[k, 1]
@@ -183,8 +200,7 @@ def _first_contacts(primitives, v0, w0, points, velocity, radius, growth, accel,
                 if gap < 0.0:
                     result[k] = t
                     break
-                closing_m = (top_speed + point_speed[j]) * step
-                next_look[j] = n + max(1, int(0.999 * gap / closing_m)) if closing_m > 0.0 else steps + 1
+                next_look[j] = _next_look(n, gap, (top_speed + point_speed[j]) * step, steps)
             if result[k] < np.inf:
                 break
         if until_free and result[k] == np.inf:
@@ -203,9 +219,7 @@ def _times_to_collision(primitives, v0, w0, points, velocity, radius, growth, ac
     result = np.full(len(primitives), np.inf)
     clearance = np.full(len(primitives), np.inf)
     steps = int(math.ceil(horizon / step - 1e-9))
-    point_speed = np.empty(len(points))
-    for j in range(len(points)):
-        point_speed[j] = math.hypot(velocity[j, 0], velocity[j, 1]) + growth[j]
+    point_speed = _closing_speeds(velocity, growth)
     next_look = np.empty(len(points), dtype=np.int64)
     for k in range(len(primitives)):
         target_v, target_yaw = primitives[k, 0], primitives[k, 1]
@@ -222,9 +236,7 @@ def _times_to_collision(primitives, v0, w0, points, velocity, radius, growth, ac
                     continue
                 gap = math.sqrt(_squared_distance(points, velocity, j, t, x, y)) - (radius[j] + growth[j] * t)
                 clearance[k] = min(clearance[k], gap)
-                closing_m = (top_speed + point_speed[j]) * step
-                next_look[j] = (n + max(1, int(0.999 * (gap - clearance[k]) / closing_m)) if closing_m > 0.0
-                                else steps + 1)
+                next_look[j] = _next_look(n, gap - clearance[k], (top_speed + point_speed[j]) * step, steps)
             if clearance[k] < 0.0 and result[k] == np.inf:
                 result[k] = t
     return result, clearance
@@ -247,21 +259,21 @@ def evasive_twist(v_cmd_mps: float, omega_cmd_radps: float, v_mps: float, omega_
     if len(moving_points_base) == 0:
         return v_cmd_mps, omega_cmd_radps, False
     command = _command_primitive(v_cmd_mps, omega_cmd_radps, limits)
-    if np.isinf(first_contacts(command[None], v_mps, omega_radps, moving_points_base, moving_velocity_base,
-                               limits)[0]):
+    moving = (v_mps, omega_radps, moving_points_base, moving_velocity_base, limits)
+    if np.isinf(first_contacts(command[None], *moving)[0]):
         return v_cmd_mps, omega_cmd_radps, False
-    primitives = _primitive_table(limits).copy()
+    primitives = limits.primitives()
     _cap_speeds(primitives, *_nearest_first(np.vstack([static_points_base, moving_points_base])), limits.radius_m,
                 limits.heading_gain, limits.max_turn_rate_radps, decel_mps2, reaction_time_s)
-    rollout = (primitives, v_mps, omega_radps, moving_points_base, moving_velocity_base, limits, static_points_base)
     previous = _command_primitive(v_mps, omega_radps, limits)
     cost = _distance(limits, primitives, command) + limits.commitment * _distance(limits, primitives, previous)
     cheapest_first = np.argsort(cost, kind="stable")   # the first free one of these is the cheapest free one
-    free = np.flatnonzero(np.isinf(first_contacts(primitives[cheapest_first], *rollout[1:], until_free=True)))
+    free = np.flatnonzero(np.isinf(first_contacts(primitives[cheapest_first], *moving, static_points_base,
+                                                  until_free=True)))
     if len(free):
         return (*limits.first_twist(primitives[cheapest_first[free[0]]]), True)
     candidates = np.vstack([command, primitives])
-    clearance_m = times_to_collision(candidates, *rollout[1:])[1]
+    clearance_m = times_to_collision(candidates, *moving, static_points_base)[1]
     return (*limits.first_twist(candidates[int(np.argmax(clearance_m))]), True)
 
 
