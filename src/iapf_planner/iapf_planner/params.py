@@ -225,6 +225,19 @@ class PlannerParams:
     tracker_confirm_straightness: float = parameter(0.6, "Tracker confirmation: net displacement over the window "
                                                     "at least this fraction of the path of the centroid.",
                                                     min_value=0.0, max_value=1.0, live=False)
+    tracker_free_tolerance_m: float = parameter(0.05, "Tracker confirmation: a point lies in space a scan saw free "
+                                                "when it is short of that scan's returns in its bearing by more "
+                                                "than this (plus tracker_free_tolerance_per_m per metre of "
+                                                "range).", min_value=0.0, max_value=1.0, unit="m", live=False)
+    tracker_free_tolerance_per_m: float = parameter(0.02, "Tracker confirmation: growth of the free-space "
+                                                    "tolerance with range (range noise grows with it).",
+                                                    min_value=0.0, max_value=0.5, unit="m/m", live=False)
+    tracker_free_fraction: float = parameter(0.2, "Tracker confirmation: a cluster moves only when at least this "
+                                             "fraction of its points lies in space the scan at the window's start "
+                                             "saw free, or of the old points around it in space the newest scan "
+                                             "sees free; occlusion in clutter moves a static cluster's visible "
+                                             "part, hence its centroid, but leaves no such evidence.",
+                                             min_value=0.0, max_value=1.0, live=False)
     tracking_frame: str = parameter("odom", "Frame the tracker differences the scan points in: 'odom' (wheel "
                                     "odometry: drifts slowly, never jumps) or 'map' (the fused pose, which every UWB "
                                     "fix corrects: static clusters then seem to move).", choices=("odom", "map"),

@@ -20,7 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from iapf_common.frames import compose, points_in_frame, relative_pose
+from iapf_common.frames import compose, points_in_frame, relative_pose, se2_exp
 from iapf_common.planner_status import Fault, FaultCode, GoalFailure, PlannerMode
 from iapf_planner.safety.collision_monitor import (CLEAR, EVADE, STOP, CollisionZones, StoppingBound, limit_twist,
                                             points_in_sector, raw_scan_points_base)
@@ -32,7 +32,7 @@ from iapf_planner.potential.planner import Planner, PlannerInput, PlannerOutput
 from iapf_planner.perception.pose_estimation import PoseEstimator
 from iapf_planner.safety.progress import GoalApproachChecker, ProgressChecker, RecoverySupervisor
 from iapf_planner.perception.scan import scan_to_points
-from iapf_planner.perception.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion
+from iapf_planner.perception.tracking import Confirmation, ObstacleTracker, TrackedPoints, Viewpoint, assign_tag_motion
 
 
 @dataclass
@@ -213,8 +213,10 @@ class NavigationPipeline:
         self.pose = PoseEstimator(offset_drift_mps=p.odom_drift_mps, heading_drift_radps=p.odom_heading_drift_radps,
                                   accel_time_s=p.motion_smoothing_s)
         self.tracker = ObstacleTracker(p.tracker_cluster_distance_m, p.tracker_gate_m, p.tracker_smoothing,
-                                       p.tracker_max_extent_m, p.tracker_confirm_scans, p.tracker_confirm_speed_mps,
-                                       p.tracker_confirm_straightness)
+                                       p.tracker_max_extent_m, Confirmation(
+                                           p.tracker_confirm_scans, p.tracker_confirm_speed_mps,
+                                           p.tracker_confirm_straightness, p.tracker_free_tolerance_m,
+                                           p.tracker_free_tolerance_per_m, p.tracker_free_fraction))
         self.goal = PointMotion(p.motion_smoothing_s)
         self.tag1 = PointMotion(p.motion_smoothing_s)
         self.recovery = RecoverySupervisor(
@@ -258,19 +260,31 @@ class NavigationPipeline:
             return
         self.pose.add_odometry(t_s, values[1:3], float(yaw_rad), float(v_forward_mps))
         self._odom_pose = values[1:4]
-        self._odom_history.append(values[:4])
+        self._odom_history.append(values)
         self._times["odom"] = t_s
 
-    def _odom_pose_at(self, t_s: float) -> np.ndarray:
-        """The odometry pose ``(x, y, yaw)`` of the newest sample at or before ``t_s`` (else the oldest kept).
+    def _odom_pose_at(self, t_s: float) -> np.ndarray | None:
+        """The odometry pose ``(x, y, yaw)`` at ``t_s``: the newest sample at or before it, moved on to ``t_s`` at
+        that sample's forward speed and the yaw rate since the sample before it (None before any odometry; the
+        oldest kept sample when all are later).
 
-        A scan is placed with the pose of its own stamp, not the latest one, so the obstacle points do not
-        depend on whether the scan or that instant's odometry was delivered first (replays re-run exactly).
+        A scan is placed with the pose of its own stamp, not the latest one, and only from samples up to that
+        stamp, so the obstacle points do not depend on whether the scan or that instant's odometry was delivered
+        first (replays re-run exactly). The extrapolation matters while turning: at 2 rad/s the 0.1 s between
+        odometry samples turn the scan by 11 degrees, and every static cluster then sweeps around the robot.
         """
-        for sample in reversed(self._odom_history):
-            if sample[0] <= t_s + 1e-9:
-                return sample[1:]
-        return self._odom_history[0][1:]
+        history = self._odom_history
+        index = len(history) - 1
+        while index > 0 and history[index][0] > t_s + 1e-9:
+            index -= 1
+        if index < 0:
+            return None
+        sample_t_s, x_m, y_m, yaw_rad, v_mps = history[index]
+        if sample_t_s > t_s or index == 0 or not sample_t_s > history[index - 1][0]:
+            return history[index][1:4]
+        before_t_s, before_yaw_rad = history[index - 1][0], history[index - 1][3]
+        omega_radps = math.remainder(yaw_rad - before_yaw_rad, 2.0 * math.pi) / (sample_t_s - before_t_s)
+        return compose((x_m, y_m, yaw_rad), se2_exp(v_mps, omega_radps, t_s - sample_t_s))
 
     def on_tag0_fix(self, t_s: float, xy, covariance_xy) -> None:
         if not (math.isfinite(t_s) and np.isfinite(xy).all()):
@@ -309,7 +323,7 @@ class NavigationPipeline:
         self._scan_rejected = ""
         self._raw_points_base = raw_scan_points_base(scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad,
                                                      scan.range_min_m, scan.range_max_m, self._laser_mount)
-        self._scan_odom_pose = self._odom_pose
+        self._scan_odom_pose = self._odom_pose_at(scan.t_s)
         self._times["scan"] = scan.t_s
         if not self.pose.ready:
             self._points_xy = self._points_velocity_xy = self._points_accel_xy = np.zeros((0, 2))
@@ -321,7 +335,7 @@ class NavigationPipeline:
         if self.guidance is not None:
             self.guidance.on_scan(laser_pose, scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad,
                                   scan.range_min_m, scan.range_max_m)
-        tracked = self._track(scan, points, odom_pose)
+        tracked = self._track(scan, points, laser_pose, odom_pose)
         if self.tag1.xy is not None:
             tracked = assign_tag_motion(points, tracked, self.tag1.xy, self.tag1.velocity_xy, self.tag1.accel_xy,
                                         self.params.tag_radius_m)
@@ -329,19 +343,24 @@ class NavigationPipeline:
                                                                            tracked.accel_xy)
         return None
 
-    def _track(self, scan: ScanReading, points_map: np.ndarray, odom_pose) -> TrackedPoints:
-        """The tracker on the map-frame points, or (``tracking_frame = odom``) on the same points placed with the
-        odometry pose alone, whose velocities are then turned into the map frame. Odometry drifts slowly but
-        never jumps, while each UWB fix moves the map frame a little: tracked in it, every static cluster moves
-        by the fix's correction (a 5 cm correction between scans reads as 0.3 m/s)."""
+    def _track(self, scan: ScanReading, points_map: np.ndarray, laser_pose_map, odom_pose) -> TrackedPoints:
+        """The tracker on the map-frame points (scanned from ``laser_pose_map``), or (``tracking_frame = odom``) on
+        the same points placed with the odometry pose alone, whose velocities are then turned into the map frame.
+        Odometry drifts slowly but never jumps, while each UWB fix moves the map frame a little: tracked in it,
+        every static cluster moves by the fix's correction (a 5 cm correction between scans reads as 0.3 m/s)."""
         if self.params.tracking_frame == "map":
-            return self.tracker.update(scan.t_s, points_map)
+            return self.tracker.update(scan.t_s, points_map, self._viewpoint(scan, laser_pose_map))
+        laser_pose_odom = compose(odom_pose, self._laser_mount)
         points_odom = scan_to_points(scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad, scan.range_min_m,
-                                     scan.range_max_m, compose(odom_pose, self._laser_mount))
-        tracked = self.tracker.update(scan.t_s, points_odom)
+                                     scan.range_max_m, laser_pose_odom)
+        tracked = self.tracker.update(scan.t_s, points_odom, self._viewpoint(scan, laser_pose_odom))
         c, s = math.cos(self.pose.heading_offset_rad), math.sin(self.pose.heading_offset_rad)
         to_map = np.array([[c, s], [-s, c]])
         return TrackedPoints(tracked.velocity_xy @ to_map, tracked.accel_xy @ to_map, tracked.cluster)
+
+    @staticmethod
+    def _viewpoint(scan: ScanReading, laser_pose) -> Viewpoint:
+        return Viewpoint((float(laser_pose[0]), float(laser_pose[1])), scan.angle_increment_rad, scan.range_max_m)
 
     # Checks -----------------------------------------------------------------------------------------------
 
@@ -409,7 +428,8 @@ class NavigationPipeline:
     def _monitor(self, v_mps: float, omega_radps: float) -> tuple[float, float, str]:
         if not self.params.collision_monitor_enabled:
             return v_mps, omega_radps, "disabled"
-        v_mps, omega_radps, zone = limit_twist(v_mps, omega_radps, self.monitor_points_base(), self._zones)
+        v_mps, omega_radps, zone = limit_twist(v_mps, omega_radps, self.monitor_points_base(), self._zones,
+                                               self._last_twist)
         if self._evasion is not None:
             v_mps, omega_radps, evaded = evasive_twist(
                 v_mps, omega_radps, *self._last_twist, *self.obstacle_points_base(), self._evasion,

@@ -88,3 +88,20 @@ def test_the_free_distance_follows_the_commanded_arc():
     assert free_distance_m(post * [-1.0, 1.0], 0.5, -1.0, -1.0 / path_radius) == pytest.approx(expected)
     touching = np.array([[0.4, 0.0], [-0.4, 0.0]])
     assert free_distance_m(touching[:1], 0.5, 1.0, 0.0) == 0.0 and free_distance_m(touching[1:], 0.5, 1.0, 0.0) == math.inf
+
+
+def test_a_turn_the_robot_could_not_stop_on_from_its_speed_is_held_back():
+    """At 2 m/s through a gap, the planner turns hard right toward a cylinder beside it (issue 11,
+    ``dense_100099``). Capping the speed on the new arc is not enough: from 2 m/s at 3 m/s^2 the robot needs
+    0.67 m to stop, the right arc has about 0.3 m. The monitor keeps the turn to the sharpest arc it can still
+    stop on (here a gentler right turn); from rest, or where the commanded arc is long enough, the command's
+    turn stands."""
+    zones = CollisionZones(0.3, 0.05, 0.05, 1.0, math.pi / 2, 1, StoppingBound(3.0, 0.0))
+    cylinder = 0.075 * np.column_stack([np.cos(np.linspace(0, 2 * np.pi, 24)), np.sin(np.linspace(0, 2 * np.pi, 24))])
+    points = np.vstack([cylinder + [0.8, -0.5], cylinder + [0.8, 0.55]])   # a gap of about 0.9 m ahead
+    v, omega, state = limit_twist(2.0, -3.0, points, zones, current_twist=(2.0, 0.0))
+    assert state == APPROACH and -3.0 < omega <= 0.0
+    assert free_distance_m(points, zones.stop_radius_m, 2.0, omega) >= 2.0 ** 2 / (2 * 3.0)
+    assert free_distance_m(points, zones.stop_radius_m, 2.0, -3.0) < 2.0 ** 2 / (2 * 3.0)   # the command's arc
+    assert limit_twist(2.0, -3.0, points, zones)[1] == -3.0                                 # from rest
+    assert limit_twist(2.0, -0.2, points, zones, current_twist=(2.0, 0.0))[1] == -0.2        # a stoppable turn

@@ -60,6 +60,24 @@ def test_scan_points_are_placed_in_the_map_frame():
     assert np.all(np.hypot(obstacles[:, 0] - 10.0, obstacles[:, 1] - 3.0) <= 2.5 + 1e-9)
 
 
+def test_a_scan_between_odometry_samples_is_placed_at_its_own_stamp_while_turning():
+    """Odometry every 0.1 s of a robot turning in place at 2 rad/s; a scan stamped between two samples sees the
+    wall x = 1.5 m from the heading at its stamp (0.5 rad). Placed with the sample before it (0.4 rad) the wall's
+    points would be turned by 0.1 rad, up to 0.2 m off the wall."""
+    pipeline = NavigationPipeline(default_params(profile="paper"))
+    for t_s in (0.0, 0.1, 0.2):
+        pipeline.on_odometry(t_s, (0.0, 0.0), 2.0 * t_s, 0.0)
+        pipeline.on_tag0_fix(t_s, (0.0, 0.0), np.eye(2) * 1e-4)
+    pipeline.on_goal(0.2, (5.0, 0.0))
+    with np.errstate(divide="ignore"):
+        ranges = 1.5 / np.cos(0.5 + ANGLES)
+    ranges[(ranges <= 0) | (ranges > 5.0)] = np.inf
+    pipeline.on_scan(ScanReading(0.25, ranges, 0.0, np.deg2rad(1.0), 0.15, 5.0))
+    result = pipeline.step(0.25)
+    assert result.output is not None and len(result.output.obstacles_xy) > 0
+    np.testing.assert_allclose(result.output.obstacles_xy[:, 0], 1.5, atol=1e-6)
+
+
 def test_a_clock_jumping_back_is_reported():
     pipeline = NavigationPipeline(default_params(profile="paper"))
     feed(pipeline, 10.0)

@@ -1,11 +1,16 @@
-"""ObstacleTracker: velocity and acceleration of a moving cluster, static walls, association gating, tag motion."""
+"""ObstacleTracker: velocity and acceleration of a moving cluster, static walls, association gating, tag motion, and
+the confirmation that tells a walker from static clutter."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from iapf_planner.params import default_params
 from iapf_planner.pipeline import NavigationPipeline, ScanReading
 from iapf_planner.potential.planner import Planner
-from iapf_planner.perception.tracking import ObstacleTracker, TrackedPoints, assign_tag_motion, cluster_points
+from iapf_planner.perception.tracking import (Confirmation, ObstacleTracker, TrackedPoints, Viewpoint, assign_tag_motion,
+                                             cluster_points)
+from sim_world.geometry import Circle, Geometry
 
 SCAN_PERIOD_S = 1.0 / 6.0  # Delta-1A rate
 
@@ -183,3 +188,71 @@ def test_cluster_points_rejects_non_finite_points_and_non_positive_distances():
         with pytest.raises(ValueError):
             cluster_points(np.array(points), distance_m)
     assert cluster_points(np.zeros((0, 2)), 0.3).shape == (0,)
+
+
+CONFIRMED = Confirmation(scans=4)
+BEAM_ANGLES_RAD = np.deg2rad(np.arange(-180.0, 180.0, 1.0))
+
+
+def clutter(rng):
+    """Thin static cylinders (radius 0.075 m) 0.2-0.35 m apart in a band 1-3 m ahead of the sensor's route."""
+    centres = np.column_stack([np.arange(-1.0, 6.0, 0.27), np.zeros(26)]) + rng.uniform(-0.04, 0.04, (26, 2))
+    rows = [centres + [0.0, offset] for offset in (1.2, 1.5, 2.4, 2.7)]
+    return [Circle(centre, 0.075) for centre in np.vstack(rows)]
+
+
+def scan_from(shapes, sensor_pose, rng):
+    """Points of a 360-beam scan from ``sensor_pose`` (x, y, yaw) with 1 % range noise, and its viewpoint."""
+    ranges = Geometry.from_shapes(shapes).raycast(sensor_pose[:2], sensor_pose[2] + BEAM_ANGLES_RAD, 5.0)
+    hit = np.isfinite(ranges)
+    ranges = ranges[hit] * (1.0 + 0.01 * rng.standard_normal(hit.sum()))
+    bearing = sensor_pose[2] + BEAM_ANGLES_RAD[hit]
+    points = np.asarray(sensor_pose[:2]) + ranges[:, None] * np.column_stack([np.cos(bearing), np.sin(bearing)])
+    return points, Viewpoint((float(sensor_pose[0]), float(sensor_pose[1])), float(np.deg2rad(1.0)), 5.0)
+
+
+def drive_past(confirmation, walker_velocity=None, scans=36):
+    """Scans of the clutter from a sensor driving along it at 1 m/s while weaving (yaw rate up to 2 rad/s),
+    optionally with a 0.3 m walker crossing in front of the sensor; the points read as moving in each scan and
+    the walker's points (none without a walker)."""
+    rng = np.random.default_rng(5)
+    static = clutter(rng)
+    track = ObstacleTracker(0.3, 0.5, 0.5, 1.2, confirmation)
+    moving, walker_points = [], []
+    for k in range(scans):
+        t_s = k * SCAN_PERIOD_S
+        sensor_pose = np.array([t_s, 0.0, 0.6 * np.sin(3.3 * t_s)])
+        shapes = list(static)
+        if walker_velocity is not None:
+            walker_xy = np.array([4.0, -1.5]) + np.asarray(walker_velocity) * t_s
+            shapes.append(Circle(walker_xy, 0.3))
+        points, viewpoint = scan_from(shapes, sensor_pose, rng)
+        result = track.update(t_s, points, viewpoint)
+        moving.append(np.hypot(*result.velocity_xy.T) > 0.0)
+        on_walker = (np.hypot(*(points - walker_xy).T) < 0.35 if walker_velocity is not None
+                     else np.zeros(len(points), bool))
+        walker_points.append((on_walker, result.velocity_xy))
+    return moving, walker_points
+
+
+def test_static_clutter_seen_from_a_weaving_sensor_is_never_confirmed_moving():
+    """Occlusion behind thin cylinders moves the visible part of a static cluster, and its centroid with it;
+    the centroid test alone confirms some of them (the scene exercises the failure), the free-space test none."""
+    centroid_only, _ = drive_past(dataclasses.replace(CONFIRMED, free_fraction=0.0))
+    assert sum(flags.any() for flags in centroid_only) >= 3
+    moving, _ = drive_past(CONFIRMED)
+    assert not any(flags.any() for flags in moving)
+
+
+def test_a_walker_crossing_toward_the_clutter_is_confirmed_moving_and_nothing_else_is():
+    velocity = np.array([0.0, 0.4])
+    _, walker = drive_past(CONFIRMED, walker_velocity=velocity, scans=20)
+    for on_walker, velocity_xy in walker[8:]:  # 1.3-3.2 s: the window is full; the walker 1-2.5 m ahead
+        assert on_walker.sum() >= 5
+        assert np.all(velocity_xy[on_walker] @ velocity > 0.5 * velocity @ velocity)
+        assert np.all(velocity_xy[~on_walker] == 0.0)
+
+
+def test_confirmation_needs_the_viewpoint():
+    with pytest.raises(ValueError, match="viewpoint"):
+        ObstacleTracker(0.3, 0.5, 0.5, 1.2, CONFIRMED).update(0.0, np.zeros((3, 2)))

@@ -5,6 +5,15 @@ associated greedily, nearest first, with the previous scan's tracks within ``gat
 velocity and acceleration are exponentially smoothed finite differences of its centroid. Clusters wider than
 ``max_extent_m`` are walls or large static structures: their visible part, hence their centroid, shifts as
 the robot moves, so they are kept static. New and wide clusters have zero velocity and acceleration.
+
+With confirmation on (:class:`Confirmation`), a cluster moves only once its centroid went one way over the window
+(:func:`_confirmed`) and the scans leave evidence of motion (:func:`_free_space_fractions`): some of its points
+stand where the scan at the window's start saw free space, or some old points around it stand where the newest
+scan sees free space. The second test is what tells a walker from static clutter. Behind thin obstacles,
+occlusion changes which part of a static cluster is visible, so its centroid can travel one way for a whole
+window; but what comes into view was hidden before, and what goes out of view is hidden now, never seen free.
+The test needs each scan placed where it was taken (the pipeline extrapolates the odometry to the scan's stamp):
+a scan turned by a few degrees puts every object's edge into free space.
 :func:`assign_tag_motion` overrides the estimate (velocity and acceleration) near a UWB tag carried by a
 pedestrian (Tag1, Section 6.3).
 
@@ -16,6 +25,7 @@ the step. Sums run in point order, as numpy's bincount did, so the centroids are
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import math
@@ -192,20 +202,107 @@ def _confirmed(centroids, track, old_history, old_count, min_speed_mps, min_stra
     return history, filled, moving
 
 
+@dataclass(frozen=True)
+class Viewpoint:
+    """Where a scan was taken from (``sensor_xy``, in the tracker's frame), its beam spacing and its range limit:
+    what the free-space test needs to know which space the scan saw empty."""
+
+    sensor_xy: tuple[float, float]
+    angle_increment_rad: float
+    range_max_m: float
+
+
+@numba.njit(cache=True)
+def _free_ranges(points, sensor_xy, angle_increment_rad, range_max_m):
+    """Per bearing bin of ``angle_increment_rad`` (from -pi), the range up to which the scan of ``points`` taken
+    from ``sensor_xy`` saw free space: its nearest return in the bin, ``range_max_m`` where it had none."""
+    bins = int(math.ceil(2.0 * math.pi / angle_increment_rad))
+    free = np.full(bins, range_max_m)
+    for i in range(len(points)):
+        dx, dy = points[i, 0] - sensor_xy[0], points[i, 1] - sensor_xy[1]
+        b = min(int((math.atan2(dy, dx) + math.pi) / angle_increment_rad), bins - 1)
+        free[b] = min(free[b], math.hypot(dx, dy))
+    return free
+
+
+@numba.njit(cache=True)
+def _in_free_space(x, y, sensor_xy, free, angle_increment_rad, tolerance_m, tolerance_per_m):
+    """Whether ``(x, y)`` lies short of what the scan of ``free`` (:func:`_free_ranges`) saw by more than
+    ``tolerance_m + tolerance_per_m * range`` in its bearing bin and both neighbours (a beam grazing an edge
+    must not count)."""
+    dx, dy = x - sensor_xy[0], y - sensor_xy[1]
+    distance = math.hypot(dx, dy)
+    bins = len(free)
+    b = min(int((math.atan2(dy, dx) + math.pi) / angle_increment_rad), bins - 1)
+    seen_free = min(free[(b - 1) % bins], free[b], free[(b + 1) % bins])
+    return distance < seen_free - tolerance_m - tolerance_per_m * distance
+
+
+@numba.njit(cache=True)
+def _free_space_fractions(points, labels, candidate, sensor_xy, old_points, old_sensor_xy, angle_increment_rad,
+                          range_max_m, reach_m, tolerance_m, tolerance_per_m):
+    """Per candidate cluster (0 elsewhere): the fraction of its points in space the old scan saw free, and of
+    the old points within ``reach_m[k]`` of its centroid in space the new scan sees free. A moving body leaves
+    such evidence in front of or behind it; a static cluster whose visible part changes with occlusion does
+    not (what appears was hidden before, what disappears is hidden now)."""
+    count = len(candidate)
+    old_free = _free_ranges(old_points, old_sensor_xy, angle_increment_rad, range_max_m)
+    new_free = _free_ranges(points, sensor_xy, angle_increment_rad, range_max_m)
+    entered, total = np.zeros(count), np.zeros(count)
+    sums = np.zeros((count, 2))
+    for i in range(len(points)):
+        k = labels[i]
+        if candidate[k]:
+            total[k] += 1.0
+            sums[k, 0] += points[i, 0]
+            sums[k, 1] += points[i, 1]
+            entered[k] += _in_free_space(points[i, 0], points[i, 1], old_sensor_xy, old_free, angle_increment_rad,
+                                         tolerance_m, tolerance_per_m)
+    left, near = np.zeros(count), np.zeros(count)
+    for k in range(count):
+        if not candidate[k]:
+            continue
+        cx, cy = sums[k, 0] / total[k], sums[k, 1] / total[k]
+        for j in range(len(old_points)):
+            if math.hypot(old_points[j, 0] - cx, old_points[j, 1] - cy) <= reach_m[k]:
+                near[k] += 1.0
+                left[k] += _in_free_space(old_points[j, 0], old_points[j, 1], sensor_xy, new_free,
+                                          angle_increment_rad, tolerance_m, tolerance_per_m)
+    for k in range(count):
+        entered[k] /= max(total[k], 1.0)
+        left[k] /= max(near[k], 1.0)
+    return entered, left
+
+
+@dataclass(frozen=True)
+class Confirmation:
+    """When a tracked cluster counts as moving (``scans`` >= 2; fewer: every matched cluster does).
+
+    Over the newest ``scans`` scans its centroid must have gone at least ``speed_mps`` times the time span, and
+    at least ``straightness`` of the path along the centroids; and at least ``free_fraction`` of its points must
+    lie in space the oldest of those scans saw free, or of the old points around it in space the newest sees
+    free (:func:`_free_space_fractions`, by more than ``free_tolerance_m + free_tolerance_per_m * range``).
+    """
+
+    scans: int = 0
+    speed_mps: float = 0.1
+    straightness: float = 0.6
+    free_tolerance_m: float = 0.05
+    free_tolerance_per_m: float = 0.02
+    free_fraction: float = 0.2
+
+
 class ObstacleTracker:
-    """Nearest-neighbour tracker of point clusters over successive scans; with ``confirm_scans`` >= 2 a cluster
-    moves only once confirmed over that many scans (:func:`_confirmed`), else its velocity and acceleration are
-    zero."""
+    """Nearest-neighbour tracker of point clusters over successive scans; the velocity and acceleration of a
+    cluster not confirmed moving (:class:`Confirmation`) are zero."""
 
     def __init__(self, cluster_distance_m: float, gate_m: float, smoothing: float, max_extent_m: float,
-                 confirm_scans: int = 0, confirm_speed_mps: float = 0.1, confirm_straightness: float = 0.6):
+                 confirmation: Confirmation = Confirmation()):
         self._cluster_distance_m = cluster_distance_m
         self._gate_m = gate_m
         self._smoothing = smoothing
         self._max_extent_m = max_extent_m
-        self._confirm_scans = confirm_scans
-        self._confirm_speed_mps = confirm_speed_mps
-        self._confirm_straightness = confirm_straightness
+        self._confirmation = confirmation
         self.reset()
 
     def reset(self) -> None:
@@ -213,23 +310,38 @@ class ObstacleTracker:
         self._centroids = np.zeros((0, 2))
         self._velocity = np.zeros((0, 2))
         self._accel = np.zeros((0, 2))
-        size = max(self._confirm_scans, 1)
+        size = max(self._confirmation.scans, 1)
         self._history = np.zeros((0, size, 2))
         self._history_count = np.zeros(0, dtype=np.int64)
         self._history_t = np.full(size, -np.inf)
+        self._scans = deque(maxlen=size)
 
-    def _confirm(self, t_s: float, centroids: np.ndarray, track: np.ndarray, velocity: np.ndarray,
+    def _confirm(self, t_s: float, points_xy: np.ndarray, labels: np.ndarray, extent: np.ndarray,
+                 viewpoint: Viewpoint, centroids: np.ndarray, track: np.ndarray, velocity: np.ndarray,
                  accel: np.ndarray) -> None:
         """Zero the velocity and acceleration of the clusters not confirmed moving (in place)."""
+        c = self._confirmation
         self._history_t = np.append(self._history_t[1:], t_s)
         self._history, self._history_count, moving = _confirmed(
-            centroids, track, self._history, self._history_count, float(self._confirm_speed_mps),
-            float(self._confirm_straightness), self._history_t, float(t_s))
+            centroids, track, self._history, self._history_count, float(c.speed_mps), float(c.straightness),
+            self._history_t, float(t_s))
+        sensor_xy = np.asarray(viewpoint.sensor_xy, dtype=float)
+        self._scans.append((points_xy, sensor_xy))
+        if moving.any():
+            old_points, old_sensor_xy = self._scans[0]
+            entered, left = _free_space_fractions(
+                points_xy, labels, moving, sensor_xy, old_points, old_sensor_xy, float(viewpoint.angle_increment_rad),
+                float(viewpoint.range_max_m), extent + self._gate_m, float(c.free_tolerance_m),
+                float(c.free_tolerance_per_m))
+            moving &= np.maximum(entered, left) >= c.free_fraction
         velocity[~moving] = 0.0
         accel[~moving] = 0.0
 
-    def update(self, t_s: float, points_xy: np.ndarray) -> TrackedPoints:
-        """Per-point velocity/acceleration for the scan at ``t_s`` (non-finite rows get zeros); first scan: zeros."""
+    def update(self, t_s: float, points_xy: np.ndarray, viewpoint: Viewpoint | None = None) -> TrackedPoints:
+        """Per-point velocity/acceleration for the scan at ``t_s`` taken from ``viewpoint`` (in the points' frame;
+        needed with confirmation on) (non-finite rows get zeros); first scan: zeros."""
+        if viewpoint is None and self._confirmation.scans >= 2:
+            raise ValueError("ObstacleTracker.update: the free-space confirmation needs the scan's viewpoint")
         all_points = np.ascontiguousarray(points_xy, dtype=float).reshape(-1, 2)
         all_finite = bool(np.isfinite(all_points).all())
         finite = None if all_finite else np.isfinite(all_points).all(axis=1)
@@ -242,9 +354,9 @@ class ObstacleTracker:
                                                   float(dt), float(self._gate_m), float(self._smoothing),
                                                   float(self._max_extent_m))
         self._t_s, self._centroids, self._velocity, self._accel = t_s, centroids, velocity, accel
-        if self._confirm_scans >= 2:
+        if self._confirmation.scans >= 2:
             velocity, accel = velocity.copy(), accel.copy()
-            self._confirm(t_s, centroids, track, velocity, accel)
+            self._confirm(t_s, points_xy, labels, extent, viewpoint, centroids, track, velocity, accel)
         if all_finite:
             return TrackedPoints(velocity[labels], accel[labels], labels)
         point_velocity, point_accel = np.zeros_like(all_points), np.zeros_like(all_points)

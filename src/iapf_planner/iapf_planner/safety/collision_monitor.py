@@ -16,7 +16,9 @@ The stopping bound (Nav2's ``approach`` action in physical form): the free dista
 ``robot_radius + stop_margin`` can travel along the commanded arc (curvature ``omega / v``) before it touches a
 point (:func:`free_distance_m`, exact for a circular or straight path), and the speed is limited to the
 largest ``v`` that stops within it after a reaction time ``t`` at the braking limit ``a``:
-``v t + v^2 / (2 a) <= d`` (:func:`stopping_speed_mps`).
+``v t + v^2 / (2 a) <= d`` (:func:`stopping_speed_mps`). The cap holds for the arc commanded now; as the robot
+brakes only at ``a`` from the speed it has, the turn is also kept to arcs it can still stop on from its
+current speed (:func:`stoppable_turn`).
 
 The frame changes of the points are :mod:`iapf_common.frames`'s (numba-compiled loops); the stopping bound's
 kernels here are compiled with numba too (``@numba.njit(cache=True)``).
@@ -149,18 +151,55 @@ def free_distance_on_arc(points, radius, direction, curvature):
     return best
 
 
-def limit_twist(v_mps: float, omega_radps: float, points_base: np.ndarray,
-                zones: CollisionZones) -> tuple[float, float, str]:
+TURN_SAMPLES = 9
+"""Angular rates tried from the commanded one back to the current one when the commanded arc cannot be stopped
+on from the current speed (:func:`stoppable_turn`)."""
+
+
+def limit_twist(v_mps: float, omega_radps: float, points_base: np.ndarray, zones: CollisionZones,
+                current_twist: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float, str]:
     """The twist after the zones and the stopping bound, and the state for its direction of travel (ahead when
-    v = 0): ``stop``, ``slowdown``, ``approach`` (the stopping bound lowered the speed) or ``clear``."""
+    v = 0): ``stop``, ``slowdown``, ``approach`` (the stopping bound lowered the speed or the turn) or ``clear``.
+    ``current_twist`` is the robot's twist now (the previous command): the turn is kept to arcs it can still stop
+    on from that speed (:func:`stoppable_turn`)."""
     state = zone_state(points_base, zones, -1.0 if v_mps < 0.0 else 1.0)
     if state == STOP:
         return 0.0, omega_radps, state
     if state == SLOWDOWN:
         v_mps *= zones.slowdown_ratio
     if zones.stopping is not None and v_mps:
-        free_m = free_distance_m(points_base, zones.stop_radius_m, v_mps, omega_radps)
+        limited_omega = stoppable_turn(v_mps, omega_radps, points_base, zones, *current_twist)
+        free_m = free_distance_m(points_base, zones.stop_radius_m, v_mps, limited_omega)
         bound = stopping_speed_mps(free_m, zones.stopping.decel_mps2, zones.stopping.reaction_time_s)
-        if abs(v_mps) > bound:
-            return math.copysign(bound, v_mps), omega_radps, APPROACH if state == CLEAR else state
+        if abs(v_mps) > bound or limited_omega != omega_radps:
+            return (math.copysign(min(abs(v_mps), bound), v_mps), limited_omega,
+                    APPROACH if state == CLEAR else state)
     return v_mps, omega_radps, state
+
+
+def stoppable_turn(v_mps: float, omega_radps: float, points_base: np.ndarray, zones: CollisionZones,
+                   v_now_mps: float, omega_now_radps: float) -> float:
+    """The commanded angular rate, or the one nearest to it (of :data:`TURN_SAMPLES` between it and the current
+    one) whose arc the robot can still stop on from its current speed, when the commanded arc is too short for
+    that; the commanded rate when none is.
+
+    The stopping bound caps the speed for the arc commanded now, but the robot can only brake at the braking
+    limit from the speed it has: at 2 m/s a turn toward a cylinder 0.5 m ahead on the new arc cannot be stopped
+    on, however low the cap (issue 11, ``dense_100099``: the planner turned into a cylinder beside the gap the
+    robot was crossing). The arcs are taken at the current speed (the path the robot follows while braking
+    starts on that curvature).
+    """
+    if v_now_mps * v_mps <= 0.0:
+        return omega_radps
+    speed_now = abs(v_now_mps)
+
+    def stoppable(omega: float) -> bool:
+        free_m = free_distance_m(points_base, zones.stop_radius_m, v_now_mps, omega)
+        return speed_now <= stopping_speed_mps(free_m, zones.stopping.decel_mps2, zones.stopping.reaction_time_s)
+
+    if stoppable(omega_radps):
+        return omega_radps
+    for omega in np.linspace(omega_radps, omega_now_radps, TURN_SAMPLES)[1:]:
+        if stoppable(float(omega)):
+            return float(omega)
+    return omega_radps
