@@ -328,7 +328,7 @@ class NavigationPipeline:
         if not self.pose.ready:
             self._points_xy = self._points_velocity_xy = self._points_accel_xy = np.zeros((0, 2))
             return None
-        odom_pose = self._odom_pose_at(scan.t_s)
+        odom_pose = self._scan_odom_pose
         laser_pose = compose(self.pose.map_pose(odom_pose), self._laser_mount)
         points = scan_to_points(scan.ranges_m, scan.angle_min_rad, scan.angle_increment_rad, scan.range_min_m,
                                 scan.range_max_m, laser_pose)

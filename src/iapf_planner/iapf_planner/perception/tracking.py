@@ -213,14 +213,20 @@ class Viewpoint:
 
 
 @numba.njit(cache=True)
+def _bearing_bin(dx, dy, angle_increment_rad, bins):
+    """The bin of ``angle_increment_rad`` (counted from -pi) of the bearing of the offset ``(dx, dy)``."""
+    return min(int((math.atan2(dy, dx) + math.pi) / angle_increment_rad), bins - 1)
+
+
+@numba.njit(cache=True)
 def _free_ranges(points, sensor_xy, angle_increment_rad, range_max_m):
-    """Per bearing bin of ``angle_increment_rad`` (from -pi), the range up to which the scan of ``points`` taken
-    from ``sensor_xy`` saw free space: its nearest return in the bin, ``range_max_m`` where it had none."""
+    """Per bearing bin (:func:`_bearing_bin`), the range up to which the scan of ``points`` taken from
+    ``sensor_xy`` saw free space: its nearest return in the bin, ``range_max_m`` where it had none."""
     bins = int(math.ceil(2.0 * math.pi / angle_increment_rad))
     free = np.full(bins, range_max_m)
     for i in range(len(points)):
         dx, dy = points[i, 0] - sensor_xy[0], points[i, 1] - sensor_xy[1]
-        b = min(int((math.atan2(dy, dx) + math.pi) / angle_increment_rad), bins - 1)
+        b = _bearing_bin(dx, dy, angle_increment_rad, bins)
         free[b] = min(free[b], math.hypot(dx, dy))
     return free
 
@@ -233,38 +239,35 @@ def _in_free_space(x, y, sensor_xy, free, angle_increment_rad, tolerance_m, tole
     dx, dy = x - sensor_xy[0], y - sensor_xy[1]
     distance = math.hypot(dx, dy)
     bins = len(free)
-    b = min(int((math.atan2(dy, dx) + math.pi) / angle_increment_rad), bins - 1)
+    b = _bearing_bin(dx, dy, angle_increment_rad, bins)
     seen_free = min(free[(b - 1) % bins], free[b], free[(b + 1) % bins])
     return distance < seen_free - tolerance_m - tolerance_per_m * distance
 
 
 @numba.njit(cache=True)
-def _free_space_fractions(points, labels, candidate, sensor_xy, old_points, old_sensor_xy, angle_increment_rad,
-                          range_max_m, reach_m, tolerance_m, tolerance_per_m):
+def _free_space_fractions(points, labels, candidate, centroids, sensor_xy, old_points, old_sensor_xy,
+                          angle_increment_rad, range_max_m, reach_m, tolerance_m, tolerance_per_m):
     """Per candidate cluster (0 elsewhere): the fraction of its points in space the old scan saw free, and of
-    the old points within ``reach_m[k]`` of its centroid in space the new scan sees free. A moving body leaves
+    the old points within ``reach_m[k]`` of its centroid (``centroids``, :func:`_cluster_shapes`) in space the new
+    scan sees free. A moving body leaves
     such evidence in front of or behind it; a static cluster whose visible part changes with occlusion does
     not (what appears was hidden before, what disappears is hidden now)."""
     count = len(candidate)
     old_free = _free_ranges(old_points, old_sensor_xy, angle_increment_rad, range_max_m)
     new_free = _free_ranges(points, sensor_xy, angle_increment_rad, range_max_m)
     entered, total = np.zeros(count), np.zeros(count)
-    sums = np.zeros((count, 2))
     for i in range(len(points)):
         k = labels[i]
         if candidate[k]:
             total[k] += 1.0
-            sums[k, 0] += points[i, 0]
-            sums[k, 1] += points[i, 1]
             entered[k] += _in_free_space(points[i, 0], points[i, 1], old_sensor_xy, old_free, angle_increment_rad,
                                          tolerance_m, tolerance_per_m)
     left, near = np.zeros(count), np.zeros(count)
     for k in range(count):
         if not candidate[k]:
             continue
-        cx, cy = sums[k, 0] / total[k], sums[k, 1] / total[k]
         for j in range(len(old_points)):
-            if math.hypot(old_points[j, 0] - cx, old_points[j, 1] - cy) <= reach_m[k]:
+            if math.hypot(old_points[j, 0] - centroids[k, 0], old_points[j, 1] - centroids[k, 1]) <= reach_m[k]:
                 near[k] += 1.0
                 left[k] += _in_free_space(old_points[j, 0], old_points[j, 1], sensor_xy, new_free,
                                           angle_increment_rad, tolerance_m, tolerance_per_m)
@@ -330,9 +333,9 @@ class ObstacleTracker:
         if moving.any():
             old_points, old_sensor_xy = self._scans[0]
             entered, left = _free_space_fractions(
-                points_xy, labels, moving, sensor_xy, old_points, old_sensor_xy, float(viewpoint.angle_increment_rad),
-                float(viewpoint.range_max_m), extent + self._gate_m, float(c.free_tolerance_m),
-                float(c.free_tolerance_per_m))
+                points_xy, labels, moving, centroids, sensor_xy, old_points, old_sensor_xy,
+                float(viewpoint.angle_increment_rad), float(viewpoint.range_max_m), extent + self._gate_m,
+                float(c.free_tolerance_m), float(c.free_tolerance_per_m))
             moving &= np.maximum(entered, left) >= c.free_fraction
         velocity[~moving] = 0.0
         accel[~moving] = 0.0

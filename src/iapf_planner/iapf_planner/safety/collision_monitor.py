@@ -197,9 +197,7 @@ def stoppable_turn(v_mps: float, omega_radps: float, points_base: np.ndarray, zo
         free_m = free_distance_m(points_base, zones.stop_radius_m, v_now_mps, omega)
         return speed_now <= stopping_speed_mps(free_m, zones.stopping.decel_mps2, zones.stopping.reaction_time_s)
 
-    if stoppable(omega_radps):
-        return omega_radps
-    for omega in np.linspace(omega_radps, omega_now_radps, TURN_SAMPLES)[1:]:
+    for omega in np.linspace(omega_radps, omega_now_radps, TURN_SAMPLES):   # the command first
         if stoppable(float(omega)):
             return float(omega)
     return omega_radps
