@@ -229,6 +229,10 @@ iapf_planner:
     # evasion_max_speed_mps: 1.0
     # Evasion: prediction horizon of the time to collision. [min 0.2, max 20]
     evasion_horizon_s: 5.0
+    # Evasion: the evasion takes over from the planner only when the commanded twist meets a moving obstacle within
+    # this time; its escapes are still rolled out over evasion_horizon_s (README 'Moving obstacles: the takeover
+    # time'). [min 0.1, max 20]
+    evasion_takeover_s: 3.0
     # Evasion: clearance kept from a moving obstacle's predicted points, beyond the body radius. [min 0, max 5]
     # Derived: 0.2 x S_m.
     # evasion_margin_m: 0.2

@@ -313,6 +313,11 @@ class PlannerParams:
                                              derived=same_as(ROBOT_PREFIX + "max_speed_mps"))
     evasion_horizon_s: float = parameter(5.0, "Evasion: prediction horizon of the time to collision.",
                                          min_value=0.2, max_value=20.0, unit="s")
+    evasion_takeover_s: float = parameter(3.0, "Evasion: the evasion takes over from the planner only when the "
+                                          "commanded twist meets a moving obstacle within this time; its escapes "
+                                          "are still rolled out over evasion_horizon_s (README 'Moving "
+                                          "obstacles: the takeover time').", min_value=0.1, max_value=20.0,
+                                          unit="s")
     evasion_margin_m: float = parameter(0.2, "Evasion: clearance kept from a moving obstacle's predicted "
                                         "points, beyond the body radius.", min_value=0.0, max_value=5.0,
                                         unit="m", derived=proportional("S_m", 0.2))
@@ -410,6 +415,7 @@ PLANNER_RULES = [
     at_most("min_regulated_speed_mps", "robot_speed_mps"),
     at_most("evasion_max_speed_mps", ROBOT_PREFIX + "max_speed_mps",
             "the evasion cannot drive faster than the robot's top speed"),
+    at_most("evasion_takeover_s", "evasion_horizon_s", "a contact beyond the horizon is never predicted"),
     _rule_progress_reachable,
     *GUIDANCE_RULES,
 ]

@@ -189,7 +189,8 @@ class NavigationPipeline:
                                        p.max_angular_accel_radps2, p.evasion_horizon_s,
                                        velocity_uncertainty_mps=p.evasion_velocity_uncertainty_mps,
                                        heading_gain=p.heading_gain, step_s=p.control_period_s,
-                                       static_radius_m=p.robot_radius_m + p.stop_zone_margin_m)
+                                       static_radius_m=p.robot_radius_m + p.stop_zone_margin_m,
+                                       takeover_s=p.evasion_takeover_s)
                          if p.evasion_enabled else None)
 
     def reconfigure(self, params: PlannerParams) -> None:

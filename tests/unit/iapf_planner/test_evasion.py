@@ -49,6 +49,17 @@ def test_a_safe_command_is_kept():
                          0.3) == (0.4, 0.1, False)
 
 
+def test_the_evasion_takes_over_only_within_the_takeover_time():
+    """Head-on at 1 m/s closing, the command meets the walker about 3 s ahead: a takeover time of 2 s keeps
+    the command until the contact comes within it; the default (the horizon) evades at once."""
+    points, velocity = walker((4.0, 0.0), (-0.5, 0.0))
+    late = dataclasses.replace(LIMITS, takeover_s=2.0)
+    assert evasive_twist(0.5, 0.0, 0.5, 0.0, points, velocity, np.zeros((0, 2)), late, 1.0, 0.3) == (0.5, 0.0, False)
+    assert evasive_twist(0.5, 0.0, 0.5, 0.0, points, velocity, np.zeros((0, 2)), LIMITS, 1.0, 0.3)[2]
+    nearer, _ = walker((2.5, 0.0), (-0.5, 0.0))
+    assert evasive_twist(0.5, 0.0, 0.5, 0.0, nearer, velocity, np.zeros((0, 2)), late, 1.0, 0.3)[2]
+
+
 def closed_loop(center, velocity, steps=80, dt_s=0.1, limits=LIMITS, command=(0.5, 0.0), wall_xy=np.zeros((0, 2))):
     """The robot commanded to drive ``command`` (default +x at 0.5 m/s), the evasion between command and unicycle;
     the walker moves on, static points ``wall_xy`` (world frame) stay. Returns the smallest clearance between the

@@ -67,6 +67,12 @@ class EvasionLimits:
     backup_ratio: float = 0.5
     commitment: float = 0.5
     static_radius_m: Optional[float] = None
+    takeover_s: Optional[float] = None
+
+    @property
+    def takeover_time_s(self) -> float:
+        """The command is kept while its first contact is later than this (default: the horizon)."""
+        return self.horizon_s if self.takeover_s is None else self.takeover_s
 
     @property
     def static_contact_m(self) -> float:
@@ -260,7 +266,7 @@ def evasive_twist(v_cmd_mps: float, omega_cmd_radps: float, v_mps: float, omega_
         return v_cmd_mps, omega_cmd_radps, False
     command = _command_primitive(v_cmd_mps, omega_cmd_radps, limits)
     moving = (v_mps, omega_radps, moving_points_base, moving_velocity_base, limits)
-    if np.isinf(first_contacts(command[None], *moving)[0]):
+    if first_contacts(command[None], *moving)[0] > limits.takeover_time_s:
         return v_cmd_mps, omega_cmd_radps, False
     primitives = limits.primitives()
     _cap_speeds(primitives, *_nearest_first(np.vstack([static_points_base, moving_points_base])), limits.radius_m,
