@@ -111,8 +111,8 @@ def _integrate_scan(log_odds, start_x, start_y, end_cells, hit, log_odds_hit, lo
     cell of each return, at most one per cell. Returns the box ``[[ix_min, iy_min], [ix_max, iy_max]]`` of the
     cells that crossed the occupied threshold (``ix_max`` -1 when none did)."""
     height, width = log_odds.shape
-    mark = np.zeros(width * height, dtype=np.int8)
-    touched = np.empty(width * height, dtype=np.int64)
+    mark = np.zeros((height, width), dtype=np.int8)
+    touched = np.empty((width * height, 2), dtype=np.int64)
     count = 0
     for beam in range(len(end_cells)):
         delta_x, delta_y = end_cells[beam, 0] - start_x, end_cells[beam, 1] - start_y
@@ -121,18 +121,17 @@ def _integrate_scan(log_odds, start_x, start_y, end_cells, hit, log_odds_hit, lo
             ix, iy = segment_cell(start_x, start_y, delta_x, delta_y, steps, k)
             if not (0 <= ix < width and 0 <= iy < height):
                 continue
-            cell = iy * width + ix
-            if mark[cell] == 0:
-                touched[count] = cell
+            if mark[iy, ix] == 0:
+                touched[count, 0], touched[count, 1] = ix, iy
                 count += 1
-                mark[cell] = _MISSED
+                mark[iy, ix] = _MISSED
             if k == steps and hit[beam]:
-                mark[cell] = _HIT
+                mark[iy, ix] = _HIT
     box = np.array([[width, height], [-1, -1]])
-    for cell in touched[:count]:
-        iy, ix = divmod(cell, width)
+    for n in range(count):
+        ix, iy = touched[n, 0], touched[n, 1]
         before = log_odds[iy, ix] > occupied_log_odds
-        if mark[cell] == _HIT:
+        if mark[iy, ix] == _HIT:
             log_odds[iy, ix] = min(log_odds[iy, ix] + log_odds_hit, log_odds_max)
         else:
             log_odds[iy, ix] = max(log_odds[iy, ix] + log_odds_miss, log_odds_min)
@@ -222,14 +221,27 @@ def beam_endpoints(ranges_m: np.ndarray, angle_min_rad: float, angle_increment_r
         raise ValueError(f"beam_endpoints: pose {laser_pose_xyyaw!r} and scan limits {scalars!r} must be finite")
     if not 0.0 <= range_min_m <= range_max_m:
         raise ValueError(f"beam_endpoints: need 0 <= range_min ({range_min_m}) <= range_max ({range_max_m})")
-    with np.errstate(invalid="ignore"):
-        hit = np.isfinite(ranges) & (ranges >= range_min_m) & (ranges <= range_max_m)
-        free = (ranges > range_max_m) & ~np.isnan(ranges)
-    index = np.flatnonzero(hit | free)
-    distance = np.where(hit[index], ranges[index], range_max_m)
+    index, distance, hit = _beam_ranges(np.ascontiguousarray(ranges), float(range_min_m), float(range_max_m))
     bearing = pose[2] + angle_min_rad + angle_increment_rad * index
     ends = np.column_stack([pose[0] + distance * np.cos(bearing), pose[1] + distance * np.sin(bearing)])
-    return ends, hit[index]
+    return ends, hit
+
+
+@numba.njit(cache=True)
+def _beam_ranges(ranges, range_min_m, range_max_m):
+    """Beam indices, lengths (m) and hit flags of the beams :func:`beam_endpoints` keeps, in beam order."""
+    index, distance = np.empty(len(ranges), dtype=np.int64), np.empty(len(ranges))
+    hit = np.empty(len(ranges), dtype=np.bool_)
+    count = 0
+    for beam in range(len(ranges)):
+        reading = ranges[beam]
+        if math.isfinite(reading) and range_min_m <= reading <= range_max_m:
+            index[count], distance[count], hit[count] = beam, reading, True
+            count += 1
+        elif reading > range_max_m:
+            index[count], distance[count], hit[count] = beam, range_max_m, False
+            count += 1
+    return index[:count], distance[:count], hit[:count]
 
 
 def edge_distance_m(geometry: GridGeometry) -> np.ndarray:
@@ -365,9 +377,10 @@ class OccupancyGrid:
     def occupied(self) -> np.ndarray:
         return self.log_odds > self._occupied
 
-    def _refresh_layers(self) -> None:
+    def _refresh_layers(self, occupied: np.ndarray) -> None:
         """Distance to the nearest occupied cell and the lethal and clearance-cost layers, recomputed only around
-        the cells whose occupancy changed since the last call (into copies: layers handed out earlier stay).
+        the cells whose occupancy changed since the last call (into copies: layers handed out earlier stay), from
+        the current ``occupied`` mask.
 
         The layers need distances up to ``reach`` = radius + S (one cell more here) and only whether a distance
         exceeds it: the distances kept are exact up to ``reach`` and beyond it stay beyond it. A change can only
@@ -378,7 +391,6 @@ class OccupancyGrid:
         """
         reach_cells = int(math.ceil((self._radius_m + self._safety_m) / self.geometry.resolution_m)) + 1
         height, width = self.geometry.shape
-        occupied = self.occupied()
         self._lethal, self._clearance_cost = self._lethal.copy(), self._clearance_cost.copy()
         for low, high in self._dirty:
             outer_lo = np.maximum(low - 2 * reach_cells, 0)
@@ -399,9 +411,10 @@ class OccupancyGrid:
         """Lethal cells (distance to an occupied cell or the edge <= robot radius), the clearance cost and the
         unknown mask, cached."""
         if self._layers is None:
-            self._refresh_layers()
+            occupied = self.occupied()
+            self._refresh_layers(occupied)
             self._layers = GridLayers(self.geometry, self._lethal, self._clearance_cost, self.log_odds == 0.0,
-                                      self.occupied(),
+                                      occupied,
                                       self._penalty * self.geometry.resolution_m * math.sqrt(2.0) / self._safety_m)
         return self._layers
 
