@@ -29,7 +29,7 @@ from iapf_planner.guidance.global_guidance import GlobalGuidance, GuidanceResult
 from iapf_planner.guidance.occupancy_grid import SiteMap
 from iapf_planner.params import PlannerParams
 from iapf_planner.potential.planner import Planner, PlannerInput, PlannerOutput
-from iapf_planner.perception.pose_estimation import PoseEstimator
+from iapf_planner.perception.pose_estimation import PoseEstimate, PoseEstimator
 from iapf_planner.safety.progress import GoalApproachChecker, ProgressChecker, RecoverySupervisor
 from iapf_planner.perception.scan import scan_to_points
 from iapf_planner.perception.tracking import Confirmation, ObstacleTracker, TrackedPoints, Viewpoint, assign_tag_motion
@@ -484,7 +484,8 @@ class NavigationPipeline:
     def _step(self, t_s: float) -> PipelineResult:
         jump = self._clock_jump(t_s)
         faults = ((jump,) if jump else ()) + self.faults(t_s)
-        robot_xy = self.pose.estimate().xy if self.pose.ready else None
+        estimate = self.pose.estimate() if self.pose.ready else None
+        robot_xy = None if estimate is None else estimate.xy
         if faults:
             return self._hold(faults, robot_xy, "hold")
         if self.goal.xy is None:
@@ -503,7 +504,7 @@ class NavigationPipeline:
                 self.recovery.end_backoff()
             return PipelineResult(v_mps, omega_radps, None, (), robot_xy, "stuck", zone, self.recovery.recoveries)
         self._held = False
-        output, guidance = self._plan(t_s)
+        output, guidance = self._plan(t_s, estimate)
         if checking:
             if output.mode == "reached":
                 self.recovery.pause()
@@ -518,10 +519,9 @@ class NavigationPipeline:
         return PipelineResult(v_mps, omega_radps, output, (), robot_xy, status, zone, self.recovery.recoveries,
                               guidance)
 
-    def _plan(self, t_s: float) -> tuple[PlannerOutput, GuidanceResult | None]:
-        """The planner's step toward the goal, or toward the global path's carrot while guidance is active
-        (then without the moving-goal terms of Eq 22, which belong to the real goal)."""
-        estimate = self.pose.estimate()
+    def _plan(self, t_s: float, estimate: PoseEstimate) -> tuple[PlannerOutput, GuidanceResult | None]:
+        """The planner's step from the pose ``estimate`` toward the goal, or toward the global path's carrot while
+        guidance is active (then without the moving-goal terms of Eq 22, which belong to the real goal)."""
         age_s = max(0.0, t_s - self._times["scan"])
         target_xy, target_velocity_xy, target_accel_xy = self.goal.xy, self.goal.velocity_xy, self.goal.accel_xy
         guidance = None if self.guidance is None else self.guidance.step(t_s, estimate.xy, self.goal.xy)

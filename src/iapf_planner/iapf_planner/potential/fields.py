@@ -20,9 +20,16 @@ readings implemented here (see README.md, "Paper typos"):
   from behind or the side, along its lane. :func:`moving_obstacle_miss_forces` reads the relative-velocity
   term along the miss direction instead: perpendicular to the relative velocity, out of the obstacle's
   path (README, "Moving obstacles").
+
+The per-obstacle rows of Eq 12 (:func:`iapf_repulsive_forces`, every step) are one loop compiled with numba
+(``@numba.njit(cache=True)``, the same IEEE operations as the array expressions they replaced, whose per-call
+overhead on a few dozen obstacles counted in the closed loop's step).
 """
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 MIN_DISTANCE_M = 1e-3
@@ -117,17 +124,32 @@ def iapf_repulsive_forces(x: np.ndarray, obstacles: np.ndarray, goal: np.ndarray
     ``F_rep4 = 1/2 k_rx (1/rho - 1/rho0)^2 * g'(rho_g) * n_RG`` (toward the goal); with the paper's
     ``g = rho_g^n``, ``g' = n rho_g^(n-1)``. ``rho0_m`` is a scalar or one range per obstacle (M,).
     """
-    _, rho, unit_or = _offsets(x, obstacles)
-    delta_g, rho_g = _goal_offset(x, goal)
-    inside = rho <= rho0_m
-    closeness = np.where(inside, 1.0 / rho - 1.0 / rho0_m, 0.0)
+    points = np.ascontiguousarray(obstacles, dtype=float).reshape(-1, 2)
+    robot = np.asarray(x, dtype=float)
+    delta_g, rho_g = _goal_offset(robot, goal)
     factor, slope = goal_distance_factor(rho_g, n, saturation_m)
-    f_rep3 = (k_rx * closeness / rho**2 * factor)[:, None] * unit_or
-    if rho_g > 0.0:
-        unit_rg = -delta_g / rho_g
-        f_rep4 = (0.5 * k_rx * closeness**2 * slope)[:, None] * unit_rg[None, :]
-    else:
-        f_rep4 = np.zeros_like(f_rep3)
+    unit_rg = -delta_g / rho_g if rho_g > 0.0 else np.zeros(2)
+    ranges = np.ascontiguousarray(np.broadcast_to(np.asarray(rho0_m, dtype=float), (len(points),)))
+    return _iapf_repulsion_rows(float(robot[0]), float(robot[1]), points, ranges, float(k_rx), float(factor),
+                                float(slope), float(unit_rg[0]), float(unit_rg[1]))
+
+
+@numba.njit(cache=True)
+def _iapf_repulsion_rows(x_m, y_m, points, rho0_m, k_rx, factor, slope, unit_rg_x, unit_rg_y):
+    """:func:`iapf_repulsive_forces` per obstacle (rows of ``points``, one range each in ``rho0_m``), with the
+    goal-distance factor and slope and the unit vector robot -> goal (zero at the goal) already evaluated."""
+    count = len(points)
+    f_rep3, f_rep4 = np.empty((count, 2)), np.empty((count, 2))
+    for i in range(count):
+        dx, dy = x_m - points[i, 0], y_m - points[i, 1]
+        raw = math.hypot(dx, dy)
+        unit_x, unit_y = (dx / raw, dy / raw) if raw > 0.0 else (0.0, 0.0)
+        rho = MIN_DISTANCE_M if raw < MIN_DISTANCE_M else raw
+        closeness = 1.0 / rho - 1.0 / rho0_m[i] if rho <= rho0_m[i] else 0.0
+        magnitude = k_rx * closeness / (rho * rho) * factor
+        f_rep3[i, 0], f_rep3[i, 1] = magnitude * unit_x, magnitude * unit_y
+        magnitude = 0.5 * k_rx * (closeness * closeness) * slope
+        f_rep4[i, 0], f_rep4[i, 1] = magnitude * unit_rg_x, magnitude * unit_rg_y
     return f_rep3, f_rep4
 
 

@@ -6,6 +6,8 @@ repulsion Eq 12 with the goal-distance factor plus the moving-obstacle terms of 
 detection Eq 17 and the symmetric dynamic virtual target (Section 4.3). Both group the raw obstacle points
 within R0 into obstacles the same way (:mod:`iapf_planner.potential.obstacles`) and steer the robot at V_rob along the
 resultant force (:mod:`iapf_planner.potential.twist_control`). Eq 17 is evaluated for both and reported.
+The regulated speed's nearest static point ahead is one loop compiled with numba (``@numba.njit(cache=True)``):
+as array expressions on a few hundred points its numpy calls' overhead counted in the closed loop's step.
 """
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
+import numba
 import numpy as np
 
 from iapf_planner.potential import fields
@@ -80,6 +83,17 @@ def _per_point(name: str, value, count: int) -> np.ndarray:
     if array.shape != (count, 2):
         raise ValueError(f"PlannerInput.{name}: expected shape ({count}, 2) like the points, got {array.shape}")
     return array if np.isfinite(array).all() else np.where(np.isfinite(array), array, 0.0)
+
+
+@numba.njit(cache=True)
+def _nearest_static_ahead_m(offsets, ahead, velocity, moving_speed_mps):
+    """Distance (m) of the nearest offset (N, 2) with ``ahead >= 0`` whose velocity is not faster than
+    ``moving_speed_mps``; inf when there is none."""
+    nearest = math.inf
+    for i in range(len(offsets)):
+        if ahead[i] >= 0.0 and not math.hypot(velocity[i, 0], velocity[i, 1]) > moving_speed_mps:
+            nearest = min(nearest, math.hypot(offsets[i, 0], offsets[i, 1]))
+    return nearest
 
 
 def _twist_controller(p: PlannerParams) -> TwistController:
@@ -194,13 +208,12 @@ class Planner:
         goal_distance_m = float(np.hypot(*(mission_goal - robot_xy))) - self.params.goal_tolerance_m
         offsets = np.asarray(inputs.obstacle_points_xy, dtype=float).reshape(-1, 2) - robot_xy
         heading = np.array([math.cos(inputs.robot_yaw_rad), math.sin(inputs.robot_yaw_rad)])
-        keep = offsets @ heading >= 0.0
         velocity = inputs.obstacle_velocity_xy
-        if velocity is not None and len(velocity) == len(offsets):
-            keep &= ~(np.hypot(*np.asarray(velocity, dtype=float).T) > self.params.obstacle_moving_speed_mps)
-        if not keep.any():
-            return math.inf, goal_distance_m
-        return float(np.min(np.hypot(*offsets[keep].T))) - self.params.robot_radius_m, goal_distance_m
+        velocity = (np.asarray(velocity, dtype=float).reshape(-1, 2) if velocity is not None
+                    and len(velocity) == len(offsets) else np.zeros((len(offsets), 2)))
+        nearest_m = _nearest_static_ahead_m(offsets, offsets @ heading, velocity,
+                                            float(self.params.obstacle_moving_speed_mps))
+        return nearest_m - self.params.robot_radius_m, goal_distance_m
 
     def step(self, inputs: PlannerInput) -> PlannerOutput:
         """One control period: group obstacles, pick the target, sum the forces, detect Eq 17, steer."""

@@ -26,11 +26,16 @@ So an obstacle beside the path only pushes sideways (keeping the robot centred i
 pushes of both sides balance), and an obstacle on the path repels in full. The field is no longer the exact
 gradient of a potential off the path; the paper's reading applies again when every obstacle is within
 ``r`` of the path or farther than rho0. Evidence and the alternatives tried: README.md, "Narrow passages".
+
+The weights are one loop compiled with numba (``@numba.njit(cache=True)``, the same IEEE operations as the
+array code it replaced): the per-call overhead of the dozen numpy operations on a few dozen obstacles counted in
+the closed loop's step. The offsets along and across the path stay numpy matrix products (BLAS rounds them).
 """
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 
@@ -45,18 +50,34 @@ def threat_weights(robot_xy: np.ndarray, target_xy: np.ndarray, obstacles_xy: np
         return np.ones(len(obstacles)), math.inf
     along_unit = offset / length_m
     relative = obstacles - np.asarray(robot_xy, dtype=float)
-    along = relative @ along_unit
-    lateral = relative @ np.array([-along_unit[1], along_unit[0]])
-    beside = (along >= 0.0) & (along <= length_m)
-    distance = np.where(beside, np.abs(lateral),
-                        np.hypot(np.maximum(0.0, np.maximum(-along, along - length_m)), lateral))
-    left = lateral[beside & (lateral > 0.0)]
-    right = -lateral[beside & (lateral < 0.0)]
-    half_width = 0.5 * (left.min() + right.min()) if len(left) and len(right) else math.inf
+    return _weights(relative @ along_unit, relative @ np.array([-along_unit[1], along_unit[0]]), length_m,
+                    float(radius_m), float(safety_m))
+
+
+@numba.njit(cache=True)
+def _weights(along, lateral, length_m, radius_m, safety_m):
+    """:func:`threat_weights` from the obstacles' offsets along and left of the path (M,) (m)."""
+    count = len(along)
+    distance = np.empty(count)
+    left = right = math.inf
+    for i in range(count):
+        if 0.0 <= along[i] <= length_m:
+            distance[i] = abs(lateral[i])
+            if lateral[i] > 0.0:
+                left = min(left, lateral[i])
+            elif lateral[i] < 0.0:
+                right = min(right, -lateral[i])
+        else:
+            distance[i] = math.hypot(max(0.0, max(-along[i], along[i] - length_m)), lateral[i])
+    half_width = 0.5 * (left + right) if left < math.inf and right < math.inf else math.inf
     corridor = min(safety_m, half_width)
-    if corridor <= radius_m:
-        return (distance <= radius_m).astype(float), half_width
-    return np.clip((corridor - distance) / (corridor - radius_m), 0.0, 1.0), half_width
+    weights = np.empty(count)
+    for i in range(count):
+        if corridor <= radius_m:
+            weights[i] = 1.0 if distance[i] <= radius_m else 0.0
+        else:
+            weights[i] = min(max((corridor - distance[i]) / (corridor - radius_m), 0.0), 1.0)
+    return weights, half_width
 
 
 def influence_ranges(weights: np.ndarray, half_width_m: float, rho0_m: float) -> np.ndarray:

@@ -20,8 +20,8 @@ largest ``v`` that stops within it after a reaction time ``t`` at the braking li
 brakes only at ``a`` from the speed it has, the turn is also kept to arcs it can still stop on from its
 current speed (:func:`stoppable_turn`).
 
-The frame changes of the points are :mod:`iapf_common.frames`'s (numba-compiled loops); the stopping bound's
-kernels here are compiled with numba too (``@numba.njit(cache=True)``).
+The frame changes of the points are :mod:`iapf_common.frames`'s (numba-compiled loops); the zones' sector test
+and the stopping bound's kernels here are compiled with numba too (``@numba.njit(cache=True)``).
 """
 from __future__ import annotations
 
@@ -86,11 +86,21 @@ def points_in_sector(points_base: np.ndarray, radius_m: float, direction: float,
 def _sector_distances_m(points_base: np.ndarray, direction: float, half_angle_rad: float) -> np.ndarray:
     """Distances (m) from base_link of the points within ``half_angle_rad`` of ``+x`` (direction +1) or ``-x``
     (direction -1), so several zone radii can be tested on one pass over the points."""
-    if len(points_base) == 0:
-        return np.zeros(0)
-    axis = points_base * np.sign(direction)
-    in_sector = np.abs(np.arctan2(axis[:, 1], axis[:, 0])) <= half_angle_rad
-    return np.hypot(axis[in_sector, 0], axis[in_sector, 1])
+    return _sector_kernel(np.asarray(points_base, dtype=float).reshape(-1, 2), float(np.sign(direction)),
+                          float(half_angle_rad))
+
+
+@numba.njit(cache=True)
+def _sector_kernel(points, sign, half_angle_rad):
+    """:func:`_sector_distances_m` with the direction's sign (+1, -1)."""
+    distances = np.empty(len(points))
+    count = 0
+    for i in range(len(points)):
+        x, y = points[i, 0] * sign, points[i, 1] * sign
+        if abs(math.atan2(y, x)) <= half_angle_rad:
+            distances[count] = math.hypot(x, y)
+            count += 1
+    return distances[:count]
 
 
 def zone_state(points_base: np.ndarray, zones: CollisionZones, direction: float) -> str:
