@@ -16,6 +16,7 @@ into map by the fused heading and its smoothed finite difference.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,7 +36,7 @@ _J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
 def _rotation(theta_rad: float) -> np.ndarray:
-    c, s = np.cos(theta_rad), np.sin(theta_rad)
+    c, s = math.cos(theta_rad), math.sin(theta_rad)
     return np.array([[c, -s], [s, c]])
 
 
@@ -101,7 +102,8 @@ class PoseEstimator:
         if not (np.isfinite(fix_xy).all() and np.isfinite(fix_cov).all()):
             return
         rotated = _rotation(self.offset[2]) @ self._odom_xy
-        jacobian = np.hstack([np.eye(2), (_J @ rotated)[:, None]])
+        heading_column = _J @ rotated
+        jacobian = np.array([[1.0, 0.0, heading_column[0]], [0.0, 1.0, heading_column[1]]])
         innovation = fix_xy - (self.offset[:2] + rotated)
         gain = self.offset_cov @ jacobian.T @ np.linalg.inv(jacobian @ self.offset_cov @ jacobian.T + fix_cov)
         self.offset = self.offset + gain @ innovation
@@ -115,7 +117,7 @@ class PoseEstimator:
 
     def _map_velocity(self) -> np.ndarray:
         yaw_rad = self._odom_yaw_rad + self.offset[2]
-        return self._v_forward_mps * np.array([np.cos(yaw_rad), np.sin(yaw_rad)])
+        return self._v_forward_mps * np.array([math.cos(yaw_rad), math.sin(yaw_rad)])
 
     def _add_process_noise(self, dt_s: float) -> None:
         """Drift over ``dt_s``; the heading part turns the map about the robot (see the module docstring)."""

@@ -129,7 +129,8 @@ def iapf_repulsive_forces(x: np.ndarray, obstacles: np.ndarray, goal: np.ndarray
     delta_g, rho_g = _goal_offset(robot, goal)
     factor, slope = goal_distance_factor(rho_g, n, saturation_m)
     unit_rg = -delta_g / rho_g if rho_g > 0.0 else np.zeros(2)
-    ranges = np.ascontiguousarray(np.broadcast_to(np.asarray(rho0_m, dtype=float), (len(points),)))
+    ranges = np.asarray(rho0_m, dtype=float)
+    ranges = np.full(len(points), float(ranges)) if ranges.ndim == 0 else np.ascontiguousarray(ranges)
     return _iapf_repulsion_rows(float(robot[0]), float(robot[1]), points, ranges, float(k_rx), float(factor),
                                 float(slope), float(unit_rg[0]), float(unit_rg[1]))
 
