@@ -68,7 +68,8 @@ def _cluster_labels(points, cluster_distance_m):
     """:func:`cluster_points` of a contiguous ``(N, 2)`` array: a link is a pair with squared distance
     ``<= cluster_distance_m**2``. Points sorted by grid cell (x cell, then y cell) are compared with the
     later points of their own cell and cell ``(x, y + 1)`` (one run of the order) and with the cells
-    ``(x + 1, y - 1 .. y + 1)`` (a second run), which covers every pair in neighbouring cells once."""
+    ``(x + 1, y - 1 .. y + 1)`` (a second run, whose start only moves forward with the rank), which covers every
+    pair in neighbouring cells once."""
     count = len(points)
     cell = cluster_distance_m * _CELL_WIDENING
     keys = np.empty(count, dtype=np.int64)
@@ -78,11 +79,14 @@ def _cluster_labels(points, cluster_distance_m):
     sorted_keys = keys[order]
     roots = np.arange(count)
     limit_sq = cluster_distance_m * cluster_distance_m
+    next_column = 0
     for rank in range(count):
         i = order[rank]
         root_i = _root(roots, i)
         key = sorted_keys[rank]
-        for first, last in ((rank + 1, key + 1), (np.searchsorted(sorted_keys, key + (1 << 32) - 1), key + (1 << 32) + 1)):
+        while next_column < count and sorted_keys[next_column] < key + (1 << 32) - 1:
+            next_column += 1
+        for first, last in ((rank + 1, key + 1), (next_column, key + (1 << 32) + 1)):
             for other in range(first, count):
                 if sorted_keys[other] > last:
                     break

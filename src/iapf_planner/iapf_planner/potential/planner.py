@@ -220,7 +220,7 @@ class Planner:
         p = self.params
         robot_xy = _vector("robot_xy", inputs.robot_xy)
         goal_xy = _vector("goal_xy", inputs.goal_xy)
-        if not np.isfinite(inputs.robot_yaw_rad):
+        if not math.isfinite(inputs.robot_yaw_rad):
             raise ValueError(f"PlannerInput.robot_yaw_rad: must be finite, got {inputs.robot_yaw_rad!r}")
         motion = {name: _vector(name, getattr(inputs, name)) for name in _MOTION_FIELDS}
         dt_s = self._elapsed_s(inputs.t_s)
