@@ -8,8 +8,8 @@ guided runs get only the guidance grid over the world's bounds (grid_overrides, 
 guided run first loads the compiled kernels, so the measured runs do not pay for it.
 Prints per run the sim seconds per wall second and per CPU second of the process, the wall time per step of
 the sensors (sim side) and of the controller (planner pipeline), and for the guided runs the guidance's share
-of the 0.1 s control period (mean over the steps of its grid updates and replanning, wall and CPU) and its
-longest step; then the same over the whole set, in this one run. CPU seconds count only this process: the
+of the 0.1 s control period (mean over the steps of its grid updates and replanning, wall time: the headless
+loop no longer reads a CPU clock around each guidance call, a read cost 20-280 us here) and its longest step; then the same over the whole set, in this one run. CPU seconds count only this process: the
 figure the loop reaches with a core to itself, while the wall figure drops with the machine's load.
 Targets (issue 11): IAPF + guidance >= 100x real time, guidance within 5 % of the control period.
 Then the cost per call of the sim-side queries at free poses in the densest field (best of 5 passes).
@@ -58,7 +58,7 @@ def closed_loop(sim_s: float) -> None:
     warm_up = dense_clutter_world(dict(WORLDS[-1][1])).scenario
     timed_run(warm_up, "iapf_guided", WARM_UP_SIM_S)
     totals = {algorithm: np.zeros(3) for algorithm in ALGORITHMS}
-    guidance_s, guidance_cpu_s = [], []
+    guidance_s = []
     for name, values in WORLDS:
         scenario = dense_clutter_world(values).scenario
         for algorithm in ALGORITHMS:
@@ -72,17 +72,15 @@ def closed_loop(sim_s: float) -> None:
                     f"controller {1e3 * np.mean(result.controller_times_s):5.2f} ms/step")
             if len(run.guidance_times_s):
                 guidance_s.append(run.guidance_times_s)
-                guidance_cpu_s.append(run.guidance_cpu_times_s)
-                line += (f", guidance {share_pct(run.guidance_times_s):4.2f} % of the period (cpu "
-                         f"{share_pct(run.guidance_cpu_times_s):4.2f} %, max "
+                line += (f", guidance {share_pct(run.guidance_times_s):4.2f} % of the period (max "
                          f"{1e3 * np.max(run.guidance_times_s):5.1f} ms)")
             print(line, flush=True)
     rates = {algorithm: (sim / wall, sim / cpu) for algorithm, (sim, wall, cpu) in totals.items()}
     print(f"overall: IAPF {rates['iapf'][0]:.1f}x (cpu {rates['iapf'][1]:.1f}x), IAPF + guidance "
           f"{rates['iapf_guided'][0]:.1f}x (cpu {rates['iapf_guided'][1]:.1f}x) real time (guided / IAPF "
           f"{rates['iapf_guided'][0] / rates['iapf'][0]:.2f}, cpu {rates['iapf_guided'][1] / rates['iapf'][1]:.2f}; "
-          f"target >= 100x); guidance {share_pct(np.concatenate(guidance_s)):.2f} % of the control period (cpu "
-          f"{share_pct(np.concatenate(guidance_cpu_s)):.2f} %; target <= 5 %)")
+          f"target >= 100x); guidance {share_pct(np.concatenate(guidance_s)):.2f} % of the control period "
+          f"(target <= 5 %)")
 
 
 def components(count: int = 200) -> None:

@@ -219,8 +219,8 @@ iapf_planner:
     # Profile 'paper': "approach".
     # moving_obstacle_term: "miss"
     # Safety: when the commanded twist would meet a moving obstacle (tracked or Tag1 scan points moving on at their
-    # velocity) within evasion_horizon_s, take the closest twist of the dynamic window that does not, so the robot
-    # never stops in a moving obstacle's lane (evasion.py).
+    # velocity) within evasion_takeover_s, take the closest motion primitive that does not within evasion_horizon_s,
+    # so the robot never stops in a moving obstacle's lane (evasion.py).
     # Profile 'paper': false.
     # evasion_enabled: true
     # Evasion: top speed of the evasion's motion primitives, at most robot.max_speed_mps: an evasion is a safety

@@ -216,24 +216,23 @@ class HeadlessSensors:
 
 
 class TimedGuidance:
-    """Wraps the pipeline's :class:`~iapf_planner.guidance.global_guidance.GlobalGuidance` and adds up the wall and CPU time of
+    """Wraps the pipeline's :class:`~iapf_planner.guidance.global_guidance.GlobalGuidance` and adds up the wall time of
     its grid updates (``on_scan``) and steps (``step``: replanning and target choice); everything else is
-    delegated."""
+    delegated. Wall time only: a CPU clock read (``time.process_time``) cost 20-280 us on this project's VMs, a
+    quarter of a guided step when read around every call."""
 
     def __init__(self, guidance):
         self._guidance = guidance
         self.elapsed_s = 0.0
-        self.elapsed_cpu_s = 0.0
         self.replans = 0
 
     def __getattr__(self, name: str):
         return getattr(self._guidance, name)
 
     def _timed(self, method, *args, **kwargs):
-        began, began_cpu = time.perf_counter(), time.process_time()
+        began = time.perf_counter()
         result = method(*args, **kwargs)
         self.elapsed_s += time.perf_counter() - began
-        self.elapsed_cpu_s += time.process_time() - began_cpu
         return result
 
     def on_scan(self, *args, **kwargs) -> None:
@@ -251,7 +250,7 @@ class PipelineController:
     planner node receives them (odometry, UWB fixes, goal, scans), then one :meth:`NavigationPipeline.step`.
 
     Records per step the fused position estimate (NaN before the first fix), the planner mode and faults;
-    with guidance also its mode and the wall and CPU time the guidance took in the step (grid updates of the
+    with guidance also its mode and the wall time the guidance took in the step (grid updates of the
     step's scans + replanning), and the latest global path.
     """
 
@@ -261,7 +260,6 @@ class PipelineController:
     faults: list = field(default_factory=list)
     guidance_modes: list = field(default_factory=list)
     guidance_times_s: list = field(default_factory=list)
-    guidance_cpu_times_s: list = field(default_factory=list)
     global_path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     def __post_init__(self):
@@ -271,7 +269,7 @@ class PipelineController:
     def __call__(self, observation: Mapping[str, Any]) -> tuple[float, float]:
         pipeline = self.pipeline
         guidance = pipeline.guidance
-        guidance_before_s = (guidance.elapsed_s, guidance.elapsed_cpu_s) if guidance is not None else (0.0, 0.0)
+        guidance_before_s = guidance.elapsed_s if guidance is not None else 0.0
         pipeline.on_odometry(*observation["odometry"])
         for t_s, xy, covariance in observation["tag0_fixes"]:
             pipeline.on_tag0_fix(t_s, xy, covariance)
@@ -285,8 +283,7 @@ class PipelineController:
         self.modes.append("held" if result.output is None else result.output.mode)
         self.faults.append(result.faults)
         if guidance is not None:
-            self.guidance_times_s.append(guidance.elapsed_s - guidance_before_s[0])
-            self.guidance_cpu_times_s.append(guidance.elapsed_cpu_s - guidance_before_s[1])
+            self.guidance_times_s.append(guidance.elapsed_s - guidance_before_s)
             self.guidance_modes.append(result.guidance.mode if result.guidance is not None else "held")
             if result.guidance is not None and result.guidance.replan_reason is not None:
                 self.global_path_xy = result.guidance.path_xy
@@ -295,8 +292,8 @@ class PipelineController:
 
 @dataclass(frozen=True)
 class HeadlessRun:
-    """An episode and what the planner believed during it; with guidance its per-step modes, wall and CPU time
-    per step (s), replan count and last global path (empty otherwise)."""
+    """An episode and what the planner believed during it; with guidance its per-step modes, wall time per step
+    (s), replan count and last global path (empty otherwise)."""
 
     result: EpisodeResult
     config: HeadlessConfig
@@ -304,7 +301,6 @@ class HeadlessRun:
     modes: tuple[str, ...]
     guidance_modes: tuple[str, ...] = ()
     guidance_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    guidance_cpu_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     replans: int = 0
     global_path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
@@ -379,6 +375,5 @@ def run_headless(scenario: Scenario, algorithm: Optional[str] = None,
     estimates = np.array(controller.estimates_xy, dtype=float).reshape(-1, 2)
     guidance = controller.pipeline.guidance
     return HeadlessRun(result, config, estimates, tuple(controller.modes), tuple(controller.guidance_modes),
-                       np.array(controller.guidance_times_s, dtype=float),
-                       np.array(controller.guidance_cpu_times_s, dtype=float), guidance.replans if guidance else 0,
+                       np.array(controller.guidance_times_s, dtype=float), guidance.replans if guidance else 0,
                        controller.global_path_xy)

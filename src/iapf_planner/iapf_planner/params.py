@@ -303,8 +303,9 @@ class PlannerParams:
                                           "obstacles').", choices=("approach", "miss"))
     evasion_enabled: bool = parameter(True, "Safety: when the commanded twist would meet a moving obstacle "
                                       "(tracked or Tag1 scan points moving on at their velocity) within "
-                                      "evasion_horizon_s, take the closest twist of the dynamic window that does "
-                                      "not, so the robot never stops in a moving obstacle's lane (evasion.py).")
+                                      "evasion_takeover_s, take the closest motion primitive that does not within "
+                                      "evasion_horizon_s, so the robot never stops in a moving obstacle's lane "
+                                      "(evasion.py).")
     evasion_max_speed_mps: float = parameter(0.2, "Evasion: top speed of the evasion's motion primitives, at "
                                              "most robot.max_speed_mps: an evasion is a safety manoeuvre, and a "
                                              "robot held to its cruise speed cannot leave the lane of a faster "

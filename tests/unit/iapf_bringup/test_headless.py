@@ -133,11 +133,9 @@ def test_iapf_guided_is_the_iapf_with_guidance_and_its_cost_is_timed():
     assert plain.config.planner["guidance.enabled"] is False and plain.config.planner["algorithm"] == "iapf"
     assert guided.config.planner["guidance.enabled"] is True and guided.config.planner["algorithm"] == "iapf"
     assert plain.guidance_modes == () and plain.replans == 0 and len(plain.guidance_times_s) == 0
-    assert len(plain.guidance_cpu_times_s) == 0
     steps = len(guided.result.commands)
     assert len(guided.guidance_modes) == steps and len(guided.guidance_times_s) == steps
-    assert len(guided.guidance_cpu_times_s) == steps and np.all(guided.guidance_cpu_times_s >= 0.0)
-    assert guided.guidance_cpu_times_s.sum() > 0.0
+    assert np.all(guided.guidance_times_s >= 0.0) and guided.guidance_times_s.sum() > 0.0
     assert set(guided.guidance_modes) <= {"held", "direct", "path", "unsolvable", "outside_grid"}
     assert guided.guidance_modes[-1] in ("direct", "path")
     # 8 s: the first plan, periodic replans every 2 s and event replans (at least 0.5 s apart)

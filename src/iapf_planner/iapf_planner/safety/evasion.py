@@ -15,7 +15,11 @@ the side: a robot that stops in a pedestrian's lane is hit. This is a velocity o
   (body + margin) reaches a predicted point within ``horizon_s`` (:func:`times_to_collision`). Unlike a twist
   held constant, a primitive can leave a lane sideways and go on straight, which is how a robot slower than a
   pedestrian gets out of its way (running ahead of it only delays the hit);
-* while moving points are in sight, the least costly collision-free primitive is taken, the command itself
+* the command is kept while its first contact is more than ``takeover_s`` ahead (default the horizon; the
+  planner's 3 s, ``evasion_takeover_s``): far conflicts are the planner's (its moving-obstacle term), and an
+  evasion that takes over for every contact within the horizon throws a potential field off its course (the
+  arena: README.md, "The takeover time"); the escapes are still rolled out over the whole horizon;
+* once it takes over, the least costly collision-free primitive is taken, the command itself
   being one: its distance to the command plus ``commitment`` times its distance to the primitive taken at the
   previous step (an evasion that changes its mind every step, or hands back to the planner and takes over again,
   leaves the robot where it was; so an evasion eases back into the command). When every primitive collides, the
@@ -256,7 +260,7 @@ def _command_primitive(v_cmd_mps: float, omega_cmd_radps: float, limits: Evasion
 def evasive_twist(v_cmd_mps: float, omega_cmd_radps: float, v_mps: float, omega_radps: float,
                   moving_points_base: np.ndarray, moving_velocity_base: np.ndarray, static_points_base: np.ndarray,
                   limits: EvasionLimits, decel_mps2: float, reaction_time_s: float) -> tuple[float, float, bool]:
-    """The commanded twist when it does not collide with a moving point within the horizon, else the first
+    """The commanded twist when it does not collide with a moving point within the takeover time, else the first
     twist of the best primitive (module docstring); ``True`` when it evaded. ``(v_mps, omega_radps)`` is the
     robot's twist now (the previous command). The evasive primitives are capped by the stopping bound against
     every point where it is now (a tracker's velocity on a static cluster can be wrong: in clutter, occlusion
