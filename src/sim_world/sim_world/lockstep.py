@@ -22,7 +22,10 @@ exactly the data of ``t``, however the processes are scheduled:
    planner only after the clock did).
 
 Either wait ends after ``timeout_s`` of wall time (a dead or starved node): a sensor that missed it is not
-waited for until it reports again, a planner that missed it is waited for again at its next step.
+waited for until it reports again, a planner that missed it is waited for again at its next step. Such a step
+was not taken in lockstep (the robot kept its previous command, or a sensor's sample came late), so the run can
+differ from another of the same scenario: :attr:`LockstepPacer.timeouts` counts them (the episode summary's
+``lockstep_timeouts``), as :attr:`LockstepPacer.misses` counts the late samples.
 
 Before the first step the world is held at t = 0 (**start**): the nodes named in ``start_nodes`` must be in
 the ROS graph and, if they are managed (lifecycle) nodes, active (configured, so subscribed, and stepping: as
@@ -133,6 +136,7 @@ class LockstepPacer:
         self.phase = START
         self.t_ns = 0
         self.misses = 0
+        self.timeouts = 0
         self._notes: list[str] = []
         self._wait_started_s: Optional[float] = None
         self._reported: dict[str, int] = {}          # sensor node -> latest reported t_ns (-1: never)
@@ -251,6 +255,7 @@ class LockstepPacer:
         if lagging and not self._timed_out(wall_s):
             return False
         if lagging:
+            self.timeouts += 1
             self._ignored.update(lagging)
             self._notes.append(f"no tick report from {', '.join(lagging)} at t={self.t_ns * 1e-9:.2f} s within "
                                f"{self.timeout_s} s wall; not waiting for it until it reports again")
@@ -265,6 +270,7 @@ class LockstepPacer:
             return True
         if not self._timed_out(wall_s):
             return False
+        self.timeouts += 1
         self._notes.append(f"no {'drive command' if self._status_seen else 'planner status'} for the tick at "
                            f"t={self.t_ns * 1e-9:.2f} s within {self.timeout_s} s wall; stepping on")
         self._planner_due = False

@@ -481,6 +481,7 @@ class SimWorldNode(Node):
             "planner_failure": self._planner_failure}
         if self.pacer is not None:
             summary["lockstep_misses"] = self.pacer.misses
+            summary["lockstep_timeouts"] = self.pacer.timeouts
         return summary
 
     def _write_summary(self) -> None:

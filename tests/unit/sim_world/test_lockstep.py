@@ -149,6 +149,7 @@ def test_a_silent_sensor_is_waited_for_until_the_timeout_then_not_until_it_repor
     assert pacing.publish_clock and pacing.step_due  # t = 0.05 s is no control instant
     assert pacing.notes == ("no tick report from lidar at t=0.05 s within 2.0 s wall; not waiting for it until "
                             "it reports again",)
+    assert pacer.timeouts == 1
     pacer.on_world_published(2 * STEP_NS, ["/odom"], wall_s=12.1)
     assert pacer.on_sensor_tick(SensorTick("/uwb", 2 * STEP_NS), 12.1).publish_clock  # the lidar is not waited for
     pacer.on_world_published(3 * STEP_NS, ["/odom"], wall_s=12.2)
@@ -165,7 +166,7 @@ def test_the_next_step_waits_for_the_planners_status_and_a_drive_command_at_its_
         if planner_steps:
             assert not pacer.on_drive_command(0.0).step_due
             assert pacer.on_planner_status(step * STEP_NS, {"/odom": step * STEP_NS}, 0.0).step_due
-    assert pacer.misses == 0
+    assert pacer.misses == 0 and pacer.timeouts == 0
 
 
 def test_a_scan_at_a_step_makes_it_a_planner_step():
@@ -191,6 +192,7 @@ def test_a_planner_that_does_not_answer_is_waited_for_until_the_timeout():
     assert pacer.on_timer(0.5) == Pacing(step_due=True, notes=(
         "no planner status for the tick at t=0.10 s within 0.5 s wall; stepping on",))
     assert pacer.on_timer(0.6) == Pacing(step_due=True)
+    assert pacer.timeouts == 1 and pacer.misses == 0
 
 
 def test_a_planner_whose_drive_command_does_not_come_is_waited_for_until_the_timeout():
@@ -199,6 +201,7 @@ def test_a_planner_whose_drive_command_does_not_come_is_waited_for_until_the_tim
     pacer.on_planner_status(2 * STEP_NS, {}, 0.1)
     assert pacer.on_watchdog(FakeGraph(["/lidar", "/uwb"]), 0.5).notes == (
         "no drive command for the tick at t=0.10 s within 0.5 s wall; stepping on",)
+    assert pacer.timeouts == 1
 
 
 def test_nothing_is_due_before_the_start():
