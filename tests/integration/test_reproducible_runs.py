@@ -5,7 +5,7 @@ the processes are scheduled no longer leaks into the outcome: both runs end the 
 time, and the robot's true pose is the same at every step (compared to 1e-9 m: float noise; measured
 identical). A run that had a lockstep miss (a sample that reached the planner after its step) would say so
 in its summary; none may occur here. A wait that timed out (a node starved for ``lockstep_timeout_s`` of wall
-time: 3 of 20 process-graph runs of this scenario with busy loops on both cores, the kinematics node's answer
+time: at least 3 of 20 process-graph runs of this scenario with busy loops on both cores, the kinematics node's answer
 to the first moving command in the one examined) is a step out of lockstep, and the summary counts it (``lockstep_timeouts``): such a run is not
 a lockstep run and is run again, up to :data:`ATTEMPTS` times, until two runs were in lockstep throughout.
 """
