@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from iapf_planner.perception.scan import scan_returns
+
 
 @dataclass(frozen=True)
 class GridGeometry:
@@ -221,27 +223,12 @@ def beam_endpoints(ranges_m: np.ndarray, angle_min_rad: float, angle_increment_r
         raise ValueError(f"beam_endpoints: pose {laser_pose_xyyaw!r} and scan limits {scalars!r} must be finite")
     if not 0.0 <= range_min_m <= range_max_m:
         raise ValueError(f"beam_endpoints: need 0 <= range_min ({range_min_m}) <= range_max ({range_max_m})")
-    index, distance, hit = _beam_ranges(np.ascontiguousarray(ranges), float(range_min_m), float(range_max_m))
+    index, distance, hit = scan_returns(np.ascontiguousarray(ranges), float(range_min_m), float(range_max_m), False,
+                                        True)
     bearing = pose[2] + angle_min_rad + angle_increment_rad * index
     ends = np.column_stack([pose[0] + distance * np.cos(bearing), pose[1] + distance * np.sin(bearing)])
     return ends, hit
 
-
-@numba.njit(cache=True)
-def _beam_ranges(ranges, range_min_m, range_max_m):
-    """Beam indices, lengths (m) and hit flags of the beams :func:`beam_endpoints` keeps, in beam order."""
-    index, distance = np.empty(len(ranges), dtype=np.int64), np.empty(len(ranges))
-    hit = np.empty(len(ranges), dtype=np.bool_)
-    count = 0
-    for beam in range(len(ranges)):
-        reading = ranges[beam]
-        if math.isfinite(reading) and range_min_m <= reading <= range_max_m:
-            index[count], distance[count], hit[count] = beam, reading, True
-            count += 1
-        elif reading > range_max_m:
-            index[count], distance[count], hit[count] = beam, range_max_m, False
-            count += 1
-    return index[:count], distance[:count], hit[:count]
 
 
 def edge_distance_m(geometry: GridGeometry) -> np.ndarray:

@@ -31,24 +31,29 @@ def scan_to_points(ranges: Sequence[float], angle_min_rad: float, angle_incremen
         raise ValueError(f"scan_to_points: scan angles and limits must be finite, got {scalars!r}")
     if not 0.0 <= range_min_m <= range_max_m:
         raise ValueError(f"scan_to_points: need 0 <= range_min ({range_min_m}) <= range_max ({range_max_m})")
-    index, distance = scan_returns(np.ascontiguousarray(ranges), float(range_min_m), float(range_max_m), False)
+    index, distance, _ = scan_returns(np.ascontiguousarray(ranges), float(range_min_m), float(range_max_m), False)
     bearing = pose[2] + angle_min_rad + angle_increment_rad * index
     return np.column_stack([pose[0] + distance * np.cos(bearing), pose[1] + distance * np.sin(bearing)])
 
 
 @numba.njit(cache=True)
-def scan_returns(ranges, range_min_m, range_max_m, too_close_at_min):
-    """Beam indices and distances (m) of the returns of ``ranges`` within ``[range_min_m, range_max_m]``, in beam
-    order; with ``too_close_at_min`` also the REP-117 ``-inf`` readings (closer than range_min), at
-    ``range_min_m``. NaN and ``+inf`` are no return."""
+def scan_returns(ranges, range_min_m, range_max_m, too_close_at_min, beyond_at_max=False):
+    """Beam indices, distances (m) and whether each is a return within ``[range_min_m, range_max_m]``, in beam
+    order, of those returns; with ``too_close_at_min`` also the REP-117 ``-inf`` readings (closer than
+    range_min), at ``range_min_m``; with ``beyond_at_max`` also the readings beyond range_max (``+inf``: free
+    space, REP-117), at ``range_max_m``. NaN is no return."""
     index, distance = np.empty(len(ranges), dtype=np.int64), np.empty(len(ranges))
+    returned = np.empty(len(ranges), dtype=np.bool_)
     count = 0
     for beam in range(len(ranges)):
         reading = ranges[beam]
         if math.isfinite(reading) and range_min_m <= reading <= range_max_m:
-            index[count], distance[count] = beam, reading
+            index[count], distance[count], returned[count] = beam, reading, True
             count += 1
         elif too_close_at_min and reading == -math.inf:
-            index[count], distance[count] = beam, range_min_m
+            index[count], distance[count], returned[count] = beam, range_min_m, False
             count += 1
-    return index[:count], distance[:count]
+        elif beyond_at_max and reading > range_max_m:
+            index[count], distance[count], returned[count] = beam, range_max_m, False
+            count += 1
+    return index[:count], distance[:count], returned[:count]

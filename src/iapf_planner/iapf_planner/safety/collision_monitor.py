@@ -71,7 +71,7 @@ def raw_scan_points_base(ranges_m: np.ndarray, angle_min_rad: float, angle_incre
                          range_min_m: float, range_max_m: float, laser_mount_xyyaw) -> np.ndarray:
     """base_link points (N, 2) of the scan's returns, ``-inf`` (too close) placed at ``range_min_m``."""
     ranges = np.ascontiguousarray(ranges_m, dtype=float)
-    index, distance = scan_returns(ranges, float(range_min_m), float(range_max_m), True)
+    index, distance, _ = scan_returns(ranges, float(range_min_m), float(range_max_m), True)
     bearing = angle_min_rad + angle_increment_rad * index
     local = np.column_stack([distance * np.cos(bearing), distance * np.sin(bearing)])
     return transform_points(laser_mount_xyyaw, local)
