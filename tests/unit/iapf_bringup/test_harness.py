@@ -93,3 +93,16 @@ def test_tables_show_nan_as_a_dash_and_evaluate_shows_booleans_as_yes_no():
     rates = report.success_rates([{**row, "success": True, "collision": False}, row], ["w"], ["iapf"])
     assert rates == {"iapf": {"episodes": 2, "success": 0.5, "collision": 0.5}}
     assert report.rates_table({"set": rates}).splitlines()[2] == "| set | 2 | 50 % | 50 % |"
+
+
+def test_evaluate_noise_seeds_run_every_pair_once_per_seed_and_the_table_names_the_seed():
+    from iapf_bringup.evaluation.evaluate import run_all
+
+    rows, tracks = run_all(["collision_5_1"], progress=False, algorithms=["iapf"], noise_seeds=[1, 2],
+                           planner_overrides={"profile": "paper"})
+    assert [row["noise_seed"] for row in rows] == ["config", 1, 2]
+    assert len({row["pose_error_rms_m"] for row in rows}) == 3  # three different noise draws
+    assert list(tracks) == [("collision_5_1", "iapf")]
+    assert report.results_table(rows).splitlines()[0].startswith("| scenario | algorithm | noise_seed | outcome |")
+    assert report.success_rates(rows, ["collision_5_1"], ["iapf"])["iapf"]["episodes"] == 3
+    assert "noise_seed" not in report.results_table([{k: v for k, v in rows[0].items() if k != "noise_seed"}])

@@ -11,8 +11,13 @@ and CSV (:mod:`iapf_bringup.evaluation.report`) and one trajectory plot per scen
 (:mod:`iapf_bringup.evaluation.plots`) into the output dir; ``--docs`` regenerates ``docs/results.md`` with a few of the
 plots copied to ``docs/img/`` (:mod:`iapf_bringup.evaluation.pages`).
 
+``--noise-seeds K ...`` runs every episode once more per noise seed K (the sensors' and the odometry's noise; the
+config files' own seed runs as well): a chaotic run, such as the arena's, reaches or misses its goal by a
+seed, so a rate over several seeds is the fairer comparison of two versions. The rates then count every run,
+the table gains a ``noise_seed`` column and the plots show the config files' seed.
+
 Usage: ``evaluate [--scenarios NAME ...] [--random N] [--algorithms apf iapf iapf_guided iapf_guided_map dwa] [--jobs 2 | --scheduler tcp://HOST:8786]
-[--results FILE] [--out results] [--set NAME=VALUE] [--params-file FILE] [--docs]``.
+[--results FILE] [--out results] [--set NAME=VALUE] [--params-file FILE] [--noise-seeds K ...] [--docs]``.
 """
 from __future__ import annotations
 
@@ -53,17 +58,25 @@ def load_named(name: str) -> Scenario:
 
 def run_all(names: Sequence[str], engine: Engine = in_this_process, progress: bool = True,
             planner_overrides: Optional[dict[str, Any]] = None, algorithms: Sequence[str] = PAPER_ALGORITHMS,
-            log: Optional[Path] = None) -> tuple[list[dict[str, Any]], dict[tuple[str, str], Track]]:
-    """Rows and tracks (by (world, planner)) of every (scenario, algorithm) pair, rows in input order, on
-    ``engine``; ``planner_overrides`` go over the config file and the scenario's overrides; ``algorithms`` from
-    :data:`~iapf_bringup.headless.LOCAL_PLANNERS` (ValueError for another); ``log``: the episode log to resume
-    from and add to (:class:`~iapf_bringup.evaluation.harness.EpisodeLog`)."""
+            log: Optional[Path] = None, noise_seeds: Sequence[int] = ()
+            ) -> tuple[list[dict[str, Any]], dict[tuple[str, str], Track]]:
+    """Rows and tracks (by (world, planner), the config files' noise seed) of every (scenario, algorithm) pair,
+    rows in input order, on ``engine``; ``planner_overrides`` go over the config file and the scenario's
+    overrides; ``algorithms`` from :data:`~iapf_bringup.headless.LOCAL_PLANNERS` (ValueError for another);
+    ``log``: the episode log to resume from and add to (:class:`~iapf_bringup.evaluation.harness.EpisodeLog`);
+    ``noise_seeds``: each pair also runs with each of these seeds, after the config files' seed, and its rows
+    then carry ``noise_seed`` ("config" for the files' seed)."""
     unknown = [a for a in algorithms if a not in LOCAL_PLANNERS]
     if unknown:
         raise ValueError(f"algorithms must be among {LOCAL_PLANNERS}, got {unknown}")
-    episodes = [Episode(name, algorithm, dict(planner_overrides or {})) for name in names for algorithm in algorithms]
+    episodes = [Episode(name, algorithm, dict(planner_overrides or {}), seed) for name in names
+                for algorithm in algorithms for seed in (None, *noise_seeds)]
     outputs = run_episodes(episodes, engine, progress, "episodes", log)
-    return [output.row for output in outputs], tracks_of(outputs)
+    rows = [output.row for output in outputs]
+    if noise_seeds:
+        rows = [{**row, "noise_seed": "config" if output.episode.seed is None else output.episode.seed}
+                for row, output in zip(rows, outputs)]
+    return rows, tracks_of([output for output in outputs if output.episode.seed is None])
 
 
 def _main(argv: Optional[Sequence[str]]) -> int:
@@ -83,6 +96,9 @@ def _main(argv: Optional[Sequence[str]]) -> int:
     parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     parser.add_argument("--docs", action="store_true", help="also regenerate docs/results.md and docs/img/")
     add_override_arguments(parser)
+    parser.add_argument("--noise-seeds", nargs="+", type=int, default=[], metavar="K",
+                        help="also run every episode with each of these noise seeds (sensors and odometry; the "
+                             "config files' seed runs as well); the rates count every run")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     overrides = overrides_of(args)
@@ -98,7 +114,7 @@ def _main(argv: Optional[Sequence[str]]) -> int:
         random_names = [f"random_{seed}" for seed in seeds]
     with open_engine(args.jobs, args.scheduler) as engine:
         rows, tracks = run_all(names + random_names, engine, not args.no_progress, overrides, args.algorithms,
-                               args.results)
+                               args.results, args.noise_seeds)
     groups = {}
     for label, members in ((SET_LABELS["paper"], PAPER_SCENARIOS), (SET_LABELS["arena"], ARENA_SCENARIOS),
                            (f"random worlds ({len(random_names)} solvable)", random_names),

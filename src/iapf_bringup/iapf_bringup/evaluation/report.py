@@ -42,26 +42,35 @@ def mean_finite(values: Iterable[float]) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
-RESULT_COLUMNS = {"scenario": "world", "algorithm": "planner", "outcome": "outcome", "success": "success",
-                  "collision": "collision", "min_clearance_m": "min_clearance_m", "min_surface_m": "min_surface_m",
-                  "path_length_m": "path_length_m", "time_to_goal_s": "time_s", "duration_s": "duration_s",
-                  "compute_ms_mean": "compute_ms_mean", "compute_ms_max": "compute_ms_max",
-                  "oscillations": "oscillations", "pose_error_rms_m": "pose_error_rms_m"}
-"""``evaluate``'s columns (Table 2 style) and the row key each shows."""
+RESULT_COLUMNS = {"scenario": "world", "algorithm": "planner", "noise_seed": "noise_seed", "outcome": "outcome",
+                  "success": "success", "collision": "collision", "min_clearance_m": "min_clearance_m",
+                  "min_surface_m": "min_surface_m", "path_length_m": "path_length_m", "time_to_goal_s": "time_s",
+                  "duration_s": "duration_s", "compute_ms_mean": "compute_ms_mean",
+                  "compute_ms_max": "compute_ms_max", "oscillations": "oscillations",
+                  "pose_error_rms_m": "pose_error_rms_m"}
+"""``evaluate``'s columns (Table 2 style) and the row key each shows; ``noise_seed`` only when the rows carry
+one (``evaluate --noise-seeds``)."""
+
+
+def result_columns(rows: Sequence[dict[str, Any]]) -> dict[str, str]:
+    """The :data:`RESULT_COLUMNS` that ``rows`` carry."""
+    return {column: key for column, key in RESULT_COLUMNS.items() if key != "noise_seed" or
+            any("noise_seed" in row for row in rows)}
 
 
 def results_table(rows: Sequence[dict[str, Any]]) -> str:
-    """``evaluate``'s table: every episode in :data:`RESULT_COLUMNS`."""
-    return markdown_table(list(RESULT_COLUMNS), ([cell(row[key], yes_no=True) for key in RESULT_COLUMNS.values()]
-                                                 for row in rows))
+    """``evaluate``'s table: every episode in :func:`result_columns`."""
+    columns = result_columns(rows)
+    return markdown_table(list(columns), ([cell(row[key], yes_no=True) for key in columns.values()] for row in rows))
 
 
 def write_csv(rows: Sequence[dict[str, Any]], path: Path) -> None:
     """``evaluate``'s table as CSV."""
+    columns = result_columns(rows)
     with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(RESULT_COLUMNS))
+        writer = csv.DictWriter(handle, fieldnames=list(columns))
         writer.writeheader()
-        writer.writerows({column: row[key] for column, key in RESULT_COLUMNS.items()} for row in rows)
+        writer.writerows({column: row[key] for column, key in columns.items()} for row in rows)
 
 
 def success_rates(rows: Sequence[dict[str, Any]], names: Sequence[str],

@@ -143,7 +143,9 @@ def _integrate_scan(log_odds, start_x, start_y, end_cells, hit, log_odds_hit, lo
     return box
 
 
-@numba.njit(cache=True)
+# One explicit signature (any-layout arrays): the mask is a window of the grid, C-contiguous only when it spans
+# the grid's width, and a lazily compiled second layout cost a 0.7 s stall in the first guided run after set-up.
+@numba.njit("void(b1[:, :], i8, i8, i8, i8, f8, f8[:, :])", cache=True)
 def distance_to_occupied_m(occupied, inner_lo_x, inner_lo_y, inner_hi_x, inner_hi_y, resolution_m, distance_m):
     """Euclidean distance (m) from the cells ``[inner_lo, inner_hi)`` (x, y; exclusive upper corner) of the 2-D
     mask to its nearest occupied cell, into ``distance_m`` (the inner box's shape); inf where no cell is occupied.
