@@ -7,7 +7,7 @@ sim_world:
     real_time_factor: 0.0             # 0 = as fast as the graph keeps up (lockstep); e.g. 1.0 = wall time
     lockstep: true                    # every step waits for the sensors' samples and the planner's step on them
     control_period_s: 0.1             # the planner's (steps at k * 0.1 s from t = 0)
-    lockstep_timeout_s: 2.0           # wall s to wait at a step for a sensor's report or the planner's answer
+    lockstep_timeout_s: 10.0          # wall s to wait at a step for a sensor's report or the planner's answer
     # Nodes the world waits for at t = 0 (drive cmd_vel: without hybrid_leg_kinematics).
     lockstep_start_nodes: [lidar_sim, uwb_sim, iapf_planner, hybrid_leg_kinematics]
     lockstep_step_topics: ["/scan"]   # the planner steps at once on each of these

@@ -5,17 +5,26 @@ the processes are scheduled no longer leaks into the outcome: both runs end the 
 time, and the robot's true pose is the same at every step (compared to 1e-9 m: float noise; measured
 identical). A run that had a lockstep miss (a sample that reached the planner after its step) would say so
 in its summary; none may occur here. A wait that timed out (a node starved for ``lockstep_timeout_s`` of wall
-time: at least 3 of 20 process-graph runs of this scenario with busy loops on both cores, the kinematics node's answer
-to the first moving command in the one examined) is a step out of lockstep, and the summary counts it (``lockstep_timeouts``): such a run is not
-a lockstep run and is run again, up to :data:`ATTEMPTS` times, until two runs were in lockstep throughout.
+time: with the 2 s timeout of before, at least 3 of 20 process-graph runs of this scenario with busy loops on
+both cores, the kinematics node's answer to the first moving command in the one examined; the timeout is 10 s
+now) is a step out of lockstep, and the summary counts it (``lockstep_timeouts``): such a run is not a
+lockstep run and is run again, up to :data:`ATTEMPTS` times, until two runs were in lockstep throughout.
+A node paused (SIGSTOP) for longer than the old 2 s timeout, within the 10 s one, holds the world and changes
+nothing: the run is the unpaused run.
 """
 import io
+import json
+import os
+import signal
+import time
 
 import numpy as np
 import pytest
 
+from iapf_bringup.launch.graph_probe import GroundTruthProbe
 from iapf_bringup.launch.inprocess import run_in_process
-from iapf_bringup.launch.launch_graph import run
+from iapf_bringup.launch.launch_graph import episode_graph, run, start, stop
+from iapf_common.dds import DomainClaim, isolated_environment
 
 pytestmark = [pytest.mark.ros, pytest.mark.integration]
 
@@ -29,6 +38,9 @@ PEDESTRIAN = """  moving_obstacles:
 SUMMARY_KEYS = ("outcome", "sim_time_s", "path_length_m", "min_clearance_m", "collision_steps", "final_pose")
 ATTEMPTS = 4
 """Runs tried to get two lockstep runs (no wait timed out) of each kind."""
+PAUSE_S = 3.0
+"""Wall seconds a node is paused: longer than the 2 s lockstep timeout this test once failed with, well within
+sim_world's lockstep_timeout_s (10 s)."""
 
 
 @pytest.fixture
@@ -94,3 +106,45 @@ def test_a_process_graph_run_twice_gives_the_same_outcome_and_trajectory(scenari
     assert {k: first_summary[k] for k in SUMMARY_KEYS} == {k: second_summary[k] for k in SUMMARY_KEYS}
     assert len(first) == round(first_summary["sim_time_s"] / 0.05) + 1
     assert_same_trajectory(first, second)
+
+
+UNPAUSED: dict[str, dict] = {}
+"""The unpaused run's summary by scenario text (one for every paused node)."""
+
+
+def unpaused_summary(scenario: str) -> dict:
+    text = open(scenario).read()
+    if text not in UNPAUSED:
+        summary = run(scenario, record_dir=None, wall_timeout_s=300, sink=io.StringIO())
+        assert summary["lockstep_timeouts"] == 0 and summary["outcome"] == "goal_reached", summary
+        UNPAUSED[text] = summary
+    return UNPAUSED[text]
+
+
+@pytest.mark.parametrize("paused", ["hybrid_leg_kinematics", "lidar_sim"])
+def test_a_node_paused_mid_run_holds_the_world_and_changes_nothing(scenario, tmp_path, paused):
+    """The kinematics node answers the planner's steps (the planning wait), the lidar reports its samples (the
+    sensing wait): either paused for PAUSE_S while the robot drives, the world waits for it, and the run is the
+    same as without the pause."""
+    reference = unpaused_summary(scenario)
+    summary_path = tmp_path / "summary.json"
+    claim = DomainClaim()
+    log = io.StringIO()
+    try:
+        with GroundTruthProbe(claim.domain_id) as probe:
+            processes = start(episode_graph(scenario, summary_path), isolated_environment(claim.domain_id), log)
+            try:
+                seen = probe.observation
+                assert seen.wait_until(lambda s: s.latest is not None and s.latest.x_m > 2.0, 120), log.getvalue()
+                os.killpg(processes[paused].pid, signal.SIGSTOP)
+                time.sleep(PAUSE_S)  # the fault's length, not a wait for a condition
+                os.killpg(processes[paused].pid, signal.SIGCONT)
+                assert seen.wait_until(lambda s: s.summary is not None, 120), log.getvalue()[-3000:]
+                assert processes["sim_world"].wait(20) == 0
+            finally:
+                stop(processes)
+    finally:
+        claim.release()
+    summary = json.loads(summary_path.read_text())
+    assert summary["lockstep_timeouts"] == 0 and summary["lockstep_misses"] == 0, (summary, log.getvalue()[-3000:])
+    assert {k: summary[k] for k in SUMMARY_KEYS} == {k: reference[k] for k in SUMMARY_KEYS}

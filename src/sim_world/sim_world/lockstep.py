@@ -22,7 +22,8 @@ exactly the data of ``t``, however the processes are scheduled:
    planner only after the clock did).
 
 Either wait ends after ``timeout_s`` of wall time (a dead or starved node): a sensor that missed it is not
-waited for until it reports again, a planner that missed it is waited for again at its next step. Such a step
+waited for until it reports again, nor the planner's status or the drive command until one comes again (so a
+dead node costs one wait, and the world goes on at its pace, the robot stopping on its command timeout). Such a step
 was not taken in lockstep (the robot kept its previous command, or a sensor's sample came late), so the run can
 differ from another of the same scenario: :attr:`LockstepPacer.timeouts` counts them (the episode summary's
 ``lockstep_timeouts``), as :attr:`LockstepPacer.misses` counts the late samples.
@@ -43,6 +44,8 @@ from typing import Iterable, Mapping, Optional, Protocol, Sequence
 from iapf_common.schedule import PeriodicSchedule
 
 START, SENSING, PLANNING = "start", "sensing", "planning"
+PLANNER_STATUS, DRIVE_COMMAND = "planner status", "drive command"
+"""The two answers the planning wait waits for."""
 START_SETTLE_S = 1.0
 """Wall seconds the start conditions must hold before the world leaves t = 0: two discovery periods of the
 recorder (0.5 s), so a recording holds the run from its first step."""
@@ -149,6 +152,7 @@ class LockstepPacer:
         self._planner_due = False
         self._status_seen = False
         self._command_seen = False
+        self._silent_answers: set[str] = set()      # PLANNER_STATUS / DRIVE_COMMAND timed out, not waited for
 
     # Events -------------------------------------------------------------------------------------------------
 
@@ -179,6 +183,7 @@ class LockstepPacer:
 
     def on_planner_status(self, t_ns: int, input_stamps: Mapping[str, Optional[int]], wall_s: float) -> Pacing:
         """The planner stepped at ``t_ns`` on inputs with these stamps (ns; None: none received on that topic)."""
+        self._silent_answers.discard(PLANNER_STATUS)
         if self.phase == PLANNING and t_ns >= self.t_ns:
             self._status_seen = True
             stale = {topic: stamp for topic, stamp in input_stamps.items()
@@ -191,6 +196,7 @@ class LockstepPacer:
         return self._advance(wall_s)
 
     def on_drive_command(self, wall_s: float) -> Pacing:
+        self._silent_answers.discard(DRIVE_COMMAND)
         if self.phase == PLANNING:
             self._command_seen = True
         return self._advance(wall_s)
@@ -262,17 +268,21 @@ class LockstepPacer:
         return True
 
     def _step_due(self, wall_s: float) -> bool:
-        """Planning: the planner, if it steps now, has answered with its status and a drive command (or the
-        wait timed out)."""
+        """Planning: the planner, if it steps now, has answered with its status and a drive command, each unless
+        it timed out before and has not come since (or the wait timed out)."""
         if self.phase != PLANNING:
             return False
-        if not self._planner_due or (self._status_seen and self._command_seen):
+        awaited = [answer for answer, seen in ((PLANNER_STATUS, self._status_seen),
+                                               (DRIVE_COMMAND, self._command_seen))
+                   if not seen and answer not in self._silent_answers]
+        if not self._planner_due or not awaited:
             return True
         if not self._timed_out(wall_s):
             return False
         self.timeouts += 1
-        self._notes.append(f"no {'drive command' if self._status_seen else 'planner status'} for the tick at "
-                           f"t={self.t_ns * 1e-9:.2f} s within {self.timeout_s} s wall; stepping on")
+        self._silent_answers.update(awaited)
+        self._notes.append(f"no {' nor '.join(awaited)} for the tick at t={self.t_ns * 1e-9:.2f} s within "
+                           f"{self.timeout_s} s wall; stepping on, not waiting for it until it comes again")
         self._planner_due = False
         return True
 

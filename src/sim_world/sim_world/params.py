@@ -27,9 +27,11 @@ SIM_WORLD_PARAMETERS = [
                   "time, reproducible runs; set false when no planner runs).", live=False),
     ParameterSpec("control_period_s", 0.1, "Lockstep: the planner's control period (its steps at k * period from "
                   "t = 0).", 0.01, 1.0, live=False),
-    ParameterSpec("lockstep_timeout_s", 2.0, "Wall seconds to wait for a sensor's report or the planner's answer "
-                  "at a step before going on (a silent sensor is not waited for again until it reports; the "
-                  "robot keeps its last command; a warning is logged).", 0.001, 60.0, live=False),
+    ParameterSpec("lockstep_timeout_s", 10.0, "Wall seconds to wait for a sensor's report or the planner's answer "
+                  "at a step before going on (a node starved that long on a loaded machine is rare; a silent "
+                  "sensor, planner status or drive command is not waited for again until it comes again, so a "
+                  "dead node costs one wait; the robot keeps its last command; a warning is logged).", 0.001,
+                  60.0, live=False),
     ParameterSpec("lockstep_start_nodes", ["lidar_sim", "uwb_sim", "iapf_planner", "hybrid_leg_kinematics"],
                   "Lockstep: nodes that must be in the ROS graph before the world leaves t = 0 (with drive "
                   "cmd_vel, leave out hybrid_leg_kinematics; [] = start at once).", live=False),

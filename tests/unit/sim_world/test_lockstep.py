@@ -184,24 +184,43 @@ def test_a_planner_step_on_an_older_sample_than_the_one_published_is_a_miss():
     assert pacing.notes == ("lockstep miss at t=0.05 s: the planner stepped on /scan of none, not of 0.05 s",)
 
 
-def test_a_planner_that_does_not_answer_is_waited_for_until_the_timeout():
+def test_a_planner_that_does_not_answer_is_waited_for_until_the_timeout_then_not_until_it_answers_again():
     pacer = started(timeout_s=0.5)
     sense(pacer, 2 * STEP_NS)
     assert not pacer.on_planner_status(STEP_NS, {}, 0.0).step_due  # an older step's status does not answer this one
+    pacer.on_drive_command(0.0)
     assert not pacer.on_timer(0.49).step_due
     assert pacer.on_timer(0.5) == Pacing(step_due=True, notes=(
-        "no planner status for the tick at t=0.10 s within 0.5 s wall; stepping on",))
+        "no planner status for the tick at t=0.10 s within 0.5 s wall; stepping on, not waiting for it until it "
+        "comes again",))
     assert pacer.on_timer(0.6) == Pacing(step_due=True)
     assert pacer.timeouts == 1 and pacer.misses == 0
+    sense(pacer, 3 * STEP_NS, wall_s=0.7)
+    assert sense(pacer, 4 * STEP_NS, wall_s=0.8).step_due is False  # the drive command is still waited for
+    assert pacer.on_drive_command(0.8).step_due  # ... but not the silent planner's status
+    pacer.on_planner_status(4 * STEP_NS, {}, 0.9)  # it answers again: waited for from the next step
+    sense(pacer, 5 * STEP_NS, wall_s=1.0)
+    assert not sense(pacer, 6 * STEP_NS, wall_s=1.1).step_due
+    assert not pacer.on_drive_command(1.1).step_due
+    assert pacer.on_planner_status(6 * STEP_NS, {}, 1.1).step_due and pacer.timeouts == 1
 
 
-def test_a_planner_whose_drive_command_does_not_come_is_waited_for_until_the_timeout():
+def test_a_dead_node_costs_one_wait_not_one_per_step():
     pacer = started(timeout_s=0.5)
     sense(pacer, 2 * STEP_NS)
     pacer.on_planner_status(2 * STEP_NS, {}, 0.1)
     assert pacer.on_watchdog(FakeGraph(["/lidar", "/uwb"]), 0.5).notes == (
-        "no drive command for the tick at t=0.10 s within 0.5 s wall; stepping on",)
+        "no drive command for the tick at t=0.10 s within 0.5 s wall; stepping on, not waiting for it until it "
+        "comes again",)
+    sense(pacer, 3 * STEP_NS, wall_s=0.6)
+    assert not sense(pacer, 4 * STEP_NS, wall_s=0.7).step_due
+    assert pacer.on_planner_status(4 * STEP_NS, {}, 0.7).step_due  # no drive command waited for
     assert pacer.timeouts == 1
+    silent = started(timeout_s=0.5)
+    sense(silent, 2 * STEP_NS)
+    assert silent.on_timer(0.5).notes == ("no planner status nor drive command for the tick at t=0.10 s within 0.5 s "
+                                          "wall; stepping on, not waiting for it until it comes again",)
+    assert sense(silent, 4 * STEP_NS, wall_s=0.6).step_due and silent.timeouts == 1
 
 
 def test_nothing_is_due_before_the_start():
