@@ -32,7 +32,7 @@ world:
     - {type: circle, center: [6.0, 1.8], radius_m: 0.3}
   goal: {position: [9.0, 3.0]}
 """
-# A dead planner leaves each lockstep tick to its wall timeout; 0.5 s (default 2 s) keeps the outage short.
+# A dead planner costs one lockstep wait (then the world goes on without it); 0.5 s (default 10 s) keeps it short.
 LOCKSTEP_TIMEOUT_S = 0.5
 STOPPED_MPS = 1e-3
 # Sim time from the kill to a standing robot: the watchdog timeout (kinematics cmd_vel_timeout_s 0.5 s; the
@@ -101,7 +101,8 @@ def test_a_killed_node_stops_the_robot_and_its_restart_resumes_the_run(tmp_path,
     if killed == "lidar_sim":
         assert FaultCode.SCAN_STALE in seen.planner_fault_codes, seen.planner_fault_codes
     if killed == "iapf_planner":
-        assert re.search(r"no (planner status|drive command) for the tick at .* stepping on", output), output[-4000:]
+        assert re.search(r"no (planner status|drive command|planner status nor drive command) for the tick at .* "
+                     r"stepping on", output), output[-4000:]
     assert {name: process.returncode for name, process in processes.items()} == {name: 0 for name in nodes}
 
 

@@ -98,4 +98,5 @@ def test_graph_over_two_hosts_stops_when_the_link_is_cut_and_resumes_when_restor
     resumed = [s for s in seen.samples if s.t_s > standing.t_s]
     assert max(s.v_mps for s in resumed) > 0.3 and max(s.x_m for s in resumed) > 6.5
     output = log.getvalue()
-    assert re.search(r"no (planner status|drive command) for the tick at .* stepping on", output), output[-4000:]
+    assert re.search(r"no (planner status|drive command|planner status nor drive command) for the tick at .* "
+                     r"stepping on", output), output[-4000:]
