@@ -102,7 +102,7 @@ def test_a_killed_node_stops_the_robot_and_its_restart_resumes_the_run(tmp_path,
         assert FaultCode.SCAN_STALE in seen.planner_fault_codes, seen.planner_fault_codes
     if killed == "iapf_planner":
         assert re.search(r"no (planner status|drive command|planner status nor drive command) for the tick at .* "
-                     r"stepping on", output), output[-4000:]
+                         r"stepping on", output), output[-4000:]
     assert {name: process.returncode for name, process in processes.items()} == {name: 0 for name in nodes}
 
 
