@@ -3,7 +3,9 @@
 Compiling them all takes about 12 s; without this step the first demo, test run or node start after a fresh
 clone spends that time inside its first scans and steps. One short headless episode of the experiment arena
 (polygons, walls, a pedestrian, three UWB anchors, the guided planner) and one UWB solve with a spare anchor
-call every kernel once; the evasion's rollouts are called directly (an all-colliding fallback is rare).
+call every kernel once; the evasion is called directly, with a walker head-on (its speed caps and rollouts)
+and boxed in (the all-colliding fallback, rare in a run). ``tests/unit/iapf_bringup/test_precompile.py`` checks
+that runs of every planner in other worlds compile nothing more.
 
 Usage: ``python -m iapf_bringup.precompile``
 """
@@ -15,7 +17,7 @@ import time
 import numpy as np
 
 from iapf_common.paths import config_file
-from iapf_planner.safety.evasion import EvasionLimits, first_contacts, times_to_collision
+from iapf_planner.safety.evasion import EvasionLimits, evasive_twist, first_contacts, times_to_collision
 from sim_world.scenario import load_scenario
 from uwb_lidar_sim.multilateration import solve_position
 
@@ -33,6 +35,8 @@ def main() -> int:
     limits = EvasionLimits(0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     for rollouts in (first_contacts, times_to_collision):
         rollouts(limits.primitives(), 0.0, 0.0, np.ones((1, 2)), np.zeros((1, 2)), limits)
+    evasive_twist(0.5, 0.0, 0.5, 0.0, np.array([[2.0, 0.0]]), np.array([[-1.0, 0.0]]), np.array([[0.0, 0.6]]),
+                  limits, 1.0, 0.1)
     print(f"numba kernels compiled and cached in {time.perf_counter() - began:.1f} s")
     return 0
 
