@@ -159,7 +159,7 @@ def write_suite_page(result: SuiteResult, sets: dict[str, list[str]], speed_figu
             report.guidance_section(result.rows, sets), "", "## Planner speed\n",
             "Median wall time of one planner step on a lidar-like ring of points (all within R0), and headless "
             f"worlds per wall minute ({speed_figures.throughput_worlds} worlds, {THROUGHPUT_SIM_S:.0f} s of sim time "
-            "each, IAPF) with 1 and 2 worker processes; then the IK cost and the real-time factors, measured "
+            "each, IAPF) with 1 and 2 worker processes, after the workers' warm-up; then the IK cost and the real-time factors, measured "
             "in the same run.\n", report.speed_section(speed_figures), "",
             "## Trajectories (APF red, IAPF blue, IAPF + guidance dark cyan, with the map dark green, DWA "
             "purple)\n", gallery([(figure, figure) for figure in figures[1:]]), "",

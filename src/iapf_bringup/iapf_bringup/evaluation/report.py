@@ -259,7 +259,7 @@ def speed_section(figures: speed.SpeedFigures) -> str:
         [f"whole node graph in one process, {figures.graph_scenario} ({figures.graph_outcome})",
          f"{figures.graph_sim_s:.1f} sim s in {figures.graph_wall_s:.1f} wall s",
          f"{figures.graph_sim_s / figures.graph_wall_s:.1f}x real time"],
-        ["headless closed loop, 1 worker (the throughput run, pool start-up included)",
+        ["headless closed loop, 1 worker (the throughput run, after its warm-up)",
          f"{speed.THROUGHPUT_SIM_S:.0f} sim s per world, {throughput[1]:.1f} worlds per min",
          f"{headless_rtf:.1f}x real time"]]))
     return "\n\n".join(parts)

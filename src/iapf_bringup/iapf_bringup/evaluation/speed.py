@@ -32,6 +32,7 @@ STEP_PLANNERS = ("apf", "iapf", "dwa")
 episodes, column ``guidance_pct``)."""
 THROUGHPUT_WORLDS = ("corridor_0", "corridor_1", "crowd_0", "crowd_1", "clutter_0", "clutter_1")
 THROUGHPUT_SIM_S = 30.0
+WARM_UP_SIM_S = 2.0
 GRAPH_SCENARIO = "u_trap_5_3"
 
 
@@ -117,9 +118,13 @@ def step_costs_ms(point_counts: Sequence[int] = (360, 1440), steps: int = 200) -
 
 def throughput_worlds_per_min(jobs: int, names: Sequence[str] = THROUGHPUT_WORLDS) -> float:
     """Worlds per wall minute: each of ``names`` run for :data:`THROUGHPUT_SIM_S` sim seconds with IAPF, on
-    ``jobs`` workers (1: this process, more: a Dask LocalCluster, its start-up not counted)."""
+    ``jobs`` workers (1: this process, more: a Dask LocalCluster). Not counted: the cluster's start-up and its
+    workers' warm-up (imports, the kernels' cache), a short episode of two worlds per worker first; counted,
+    they were worth more than the six worlds themselves, and 2 workers measured 0.45x of 1."""
     episodes = [Episode(name, "iapf", timeout_s=THROUGHPUT_SIM_S) for name in names]
+    warm_up = [Episode(name, "iapf", timeout_s=WARM_UP_SIM_S) for name in names[:2 * jobs]]
     with open_engine(jobs) as engine:
+        run_episodes(warm_up, engine, progress=False, label="warm-up")
         began = time.perf_counter()
         run_episodes(episodes, engine, progress=False, label="throughput")
         return 60.0 * len(names) / (time.perf_counter() - began)
