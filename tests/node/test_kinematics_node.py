@@ -176,3 +176,24 @@ def test_set_foot_mode_service_locks_the_wheels_and_the_legs_step_in_alternate_s
     for leg, samples in phases[1:-1]:  # complete, steady halves: support leg moves back 0.1 m per half
         support_x = back[samples, 1 - leg]
         assert np.all(np.diff(support_x) < 1e-9) and support_x[0] - support_x[-1] > 0.05
+
+
+class RecordingLogger:
+    def __init__(self):
+        self.warnings = []
+
+    def warning(self, message, **_):
+        self.warnings.append(message)
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: None
+
+
+def test_a_held_speed_limit_is_logged_once_not_at_every_command(harness, monkeypatch):
+    logger = RecordingLogger()
+    monkeypatch.setattr(harness.node, "get_logger", lambda: logger)
+    for k in range(20):  # above the 0.8 m/s wheel limit, by another factor each command
+        harness.advance(0.05, twist=(1.0 + 0.01 * k, 0.0))
+    harness.advance(0.5, twist=(0.2, 0.0))
+    harness.advance(0.05, twist=(1.2, 0.0))
+    assert len(logger.warnings) == 2 and all("wheel speed limit: command scaled by" in w for w in logger.warnings)

@@ -80,7 +80,7 @@ class KinematicsNode(ManagedNode):
         self._visualization_period_s = 1.0 / values["visualization_rate_hz"]
         self._last_publish_s = None
         self._last_visualization_s = None
-        self._last_warnings: tuple[str, ...] = ()
+        self._last_warning_kinds: tuple[str, ...] = ()
         self.add_post_set_parameters_callback(self._on_parameters_set)  # last: a failed configure added none
 
     def activate(self) -> None:
@@ -145,9 +145,11 @@ class KinematicsNode(ManagedNode):
         twist.header.stamp, twist.header.frame_id = stamp, self._frame_id
         twist.twist.linear.x, twist.twist.angular.z = out.body_v_mps, out.body_omega_radps
         self.twist_publisher.publish(twist)
-        if out.warnings and out.warnings != self._last_warnings:
+        # Logged when the kinds of warning change, not their text: a scale factor in it changes every step.
+        kinds = tuple(warning.split(":", 1)[0] for warning in out.warnings)
+        if kinds and kinds != self._last_warning_kinds:
             self.get_logger().warning("; ".join(out.warnings))
-        self._last_warnings = out.warnings
+        self._last_warning_kinds = kinds
 
     def _publish_visualization(self, out: ControlOutput, stamp) -> None:
         poses = PoseArray()
