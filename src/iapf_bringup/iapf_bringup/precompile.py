@@ -1,6 +1,6 @@
 """Compile the numba kernels into their ``__pycache__`` once, at set-up (``make setup`` runs this).
 
-Compiling them all takes about 12 s; without this step the first demo, test run or node start after a fresh
+Compiling them all takes about 20 s; without this step the first demo, test run or node start after a fresh
 clone spends that time inside its first scans and steps. One short headless episode of the experiment arena
 (polygons, walls, a pedestrian, three UWB anchors, the guided planner) and one UWB solve with a spare anchor
 call every kernel once; the evasion is called directly, with a walker head-on (its speed caps and rollouts)
