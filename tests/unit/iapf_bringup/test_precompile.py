@@ -3,7 +3,6 @@ the planners' runs use, so no run compiles one lazily (a lazily compiled layout 
 dense-clutter run after set-up for 0.7 s)."""
 import sys
 
-import numba
 import pytest
 
 from iapf_bringup import precompile
@@ -19,7 +18,7 @@ def kernel_signatures() -> dict[str, int]:
     for name, module in list(sys.modules.items()):
         if name.split(".")[0] in PACKAGES:
             for attribute, value in vars(module).items():
-                if isinstance(value, numba.core.registry.CPUDispatcher):
+                if hasattr(value, "signatures") and hasattr(value, "py_func"):  # a numba dispatcher
                     kernels[f"{value.py_func.__module__}.{value.py_func.__name__}"] = len(value.signatures)
     return kernels
 
