@@ -17,6 +17,7 @@ import json
 import os
 import signal
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -113,7 +114,7 @@ UNPAUSED: dict[str, dict] = {}
 
 
 def unpaused_summary(scenario: str) -> dict:
-    text = open(scenario).read()
+    text = Path(scenario).read_text()
     if text not in UNPAUSED:
         summary = run(scenario, record_dir=None, wall_timeout_s=300, sink=io.StringIO())
         assert summary["lockstep_timeouts"] == 0 and summary["outcome"] == "goal_reached", summary

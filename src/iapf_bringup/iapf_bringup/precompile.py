@@ -3,8 +3,8 @@
 Compiling them all takes about 20 s; without this step the first demo, test run or node start after a fresh
 clone spends that time inside its first scans and steps. One short headless episode of the experiment arena
 (polygons, walls, a pedestrian, three UWB anchors, the guided planner) and one UWB solve with a spare anchor
-call every kernel once; the evasion is called directly, with a walker head-on (its speed caps and rollouts)
-and boxed in (the all-colliding fallback, rare in a run). ``tests/unit/iapf_bringup/test_precompile.py`` checks
+call every kernel once; the evasion is called directly: its rollout kernels (the all-colliding fallback's is
+rare in a run) and ``evasive_twist`` with a walker head-on (its speed caps). ``tests/unit/iapf_bringup/test_precompile.py`` checks
 that runs of every planner in other worlds compile nothing more.
 
 Usage: ``python -m iapf_bringup.precompile``

@@ -146,13 +146,13 @@ class LockstepPacer:
         self._schedules: dict[str, PeriodicSchedule] = {}  # sensor node -> its sampling instants, as it counts them
         self._due: set[str] = set()                  # sensors with a sample due at the current step
         self._subscribers: dict[str, Mapping[str, int]] = {}
-        self._ignored: set[str] = set()              # timed out: not waited for until they report again
+        self._silent: set[str] = set()               # sensor nodes, PLANNER_STATUS, DRIVE_COMMAND that timed out:
+                                                     # not waited for until they come again
         self._published: dict[str, int] = {}         # topic -> latest stamp published (sim_world's and sensors')
         self._tick_topics: set[str] = set()
         self._planner_due = False
         self._status_seen = False
         self._command_seen = False
-        self._silent_answers: set[str] = set()      # PLANNER_STATUS / DRIVE_COMMAND timed out, not waited for
 
     # Events -------------------------------------------------------------------------------------------------
 
@@ -174,7 +174,7 @@ class LockstepPacer:
             schedule.due(tick.t_ns)  # where the sensor's own count stands after this step
         self._reported[node] = max(self._reported.get(node, -1), tick.t_ns)
         self._subscribers[node] = dict(tick.subscribers)
-        self._ignored.discard(node)
+        self._silent.discard(node)
         for topic in tick.published:
             self._published[topic] = max(self._published.get(topic, -1), tick.t_ns)
         if tick.t_ns == self.t_ns:
@@ -183,7 +183,7 @@ class LockstepPacer:
 
     def on_planner_status(self, t_ns: int, input_stamps: Mapping[str, Optional[int]], wall_s: float) -> Pacing:
         """The planner stepped at ``t_ns`` on inputs with these stamps (ns; None: none received on that topic)."""
-        self._silent_answers.discard(PLANNER_STATUS)
+        self._silent.discard(PLANNER_STATUS)
         if self.phase == PLANNING and t_ns >= self.t_ns:
             self._status_seen = True
             stale = {topic: stamp for topic, stamp in input_stamps.items()
@@ -196,7 +196,7 @@ class LockstepPacer:
         return self._advance(wall_s)
 
     def on_drive_command(self, wall_s: float) -> Pacing:
-        self._silent_answers.discard(DRIVE_COMMAND)
+        self._silent.discard(DRIVE_COMMAND)
         if self.phase == PLANNING:
             self._command_seen = True
         return self._advance(wall_s)
@@ -257,12 +257,12 @@ class LockstepPacer:
         if self.phase != SENSING:
             return False
         lagging = sorted(node for node, t_ns in self._reported.items()
-                         if t_ns < self.t_ns and node in self._due and node not in self._ignored)
+                         if t_ns < self.t_ns and node in self._due and node not in self._silent)
         if lagging and not self._timed_out(wall_s):
             return False
         if lagging:
             self.timeouts += 1
-            self._ignored.update(lagging)
+            self._silent.update(lagging)
             self._notes.append(f"no tick report from {', '.join(lagging)} at t={self.t_ns * 1e-9:.2f} s within "
                                f"{self.timeout_s} s wall; not waiting for it until it reports again")
         return True
@@ -274,13 +274,13 @@ class LockstepPacer:
             return False
         awaited = [answer for answer, seen in ((PLANNER_STATUS, self._status_seen),
                                                (DRIVE_COMMAND, self._command_seen))
-                   if not seen and answer not in self._silent_answers]
+                   if not seen and answer not in self._silent]
         if not self._planner_due or not awaited:
             return True
         if not self._timed_out(wall_s):
             return False
         self.timeouts += 1
-        self._silent_answers.update(awaited)
+        self._silent.update(awaited)
         self._notes.append(f"no {' nor '.join(awaited)} for the tick at t={self.t_ns * 1e-9:.2f} s within "
                            f"{self.timeout_s} s wall; stepping on, not waiting for it until it comes again")
         self._planner_due = False
